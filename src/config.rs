@@ -1,0 +1,418 @@
+//! Every model parameter, with the paper's set (a) as defaults, and their validation.
+//!
+//! All values are SI (m, kg, s, Pa) unless the field name says otherwise: lengths of the box
+//! are given in mean grain diameters D̄ (`*_diameters`), because the paper states them so.
+
+use crate::error::{
+    require_finite, require_non_negative, require_positive, require_range, Error, Result,
+};
+use crate::interactions::hertz;
+
+/// How new grains reach the pile.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum InsertionMode {
+    /// Fired: the grain reaches the pile with `impact_speed` (the paper: 0.5 m/s, like a 16 D
+    /// free fall).
+    Fired,
+    /// Gentle: the grain is placed at rest on top of the pile.
+    Gentle,
+}
+
+/// What the bottom wall does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BottomMode {
+    /// No bottom at all.
+    None,
+    /// The paper's sticky bottom: a touching grain is frozen for good.
+    Sticky,
+    /// A frictional Hertz wall like the left wall (for user experiments).
+    Elastic,
+}
+
+/// The paper's three sets of simulations.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PaperSet {
+    /// (a) grains fired into the pile.
+    A,
+    /// (b) grains placed gently on the pile.
+    B,
+    /// (c) grains fired, 4 % of the internal pressure on the front and back walls.
+    C,
+}
+
+/// All parameters of a simulation. `Config::default()` is the paper's set (a) at f = 0.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Seed of the random generator (diameters, insertion positions).
+    pub seed: u64,
+    /// Integration time step (s). Paper: 5 µs.
+    pub time_step: f64,
+    /// Gravitational acceleration (m/s², pointing to −y). Paper: 9.8; 0 switches gravity off.
+    pub gravity: f64,
+    /// Mass density of the grains (kg/m³). Paper: 7500 (steel).
+    pub density: f64,
+    /// Smallest diameter of the generated grains (m). Paper: 0.7 mm.
+    pub diameter_min: f64,
+    /// Largest diameter of the generated grains (m). Paper: 0.9 mm.
+    pub diameter_max: f64,
+    /// A diameter is the mean of this many uniform draws in [min, max] (paper: 4, "Gauss-like").
+    pub diameter_draws: u32,
+    /// Young modulus of the grains (Pa). Paper: 0.015 GPa.
+    pub youngs_modulus: f64,
+    /// Poisson ratio of the grains. The paper does not state it; 0.3 is assumed.
+    pub poisson_ratio: f64,
+    /// Young modulus of the walls (Pa). Default: the grains' material.
+    pub wall_youngs_modulus: f64,
+    /// Poisson ratio of the walls. Default: the grains' material.
+    pub wall_poisson_ratio: f64,
+    /// Damping constant A (s) of the Kuwabara–Kono law. `None`: computed at start so that two
+    /// mean grains colliding head-on at `restitution_speed` rebound with `restitution`.
+    pub damping_constant: Option<f64>,
+    /// Target normal restitution for the calibration of A (paper: 0.86).
+    pub restitution: f64,
+    /// Impact speed (m/s) at which the restitution is calibrated (0.5 m/s, the firing speed).
+    pub restitution_speed: f64,
+    /// Sliding friction coefficient grain–grain (paper: 0.5).
+    pub friction_particle: f64,
+    /// Sliding friction coefficient grain–wall, also used by the side walls (paper: 0.7).
+    pub friction_wall: f64,
+    /// Viscous coefficient γ_t (kg/s) regularizing Coulomb friction at small slip.
+    ///
+    /// Default 0.02 kg/s. Measured with `cargo run --release --example tangential_stability`:
+    /// a settled 600-grain pile at dt = 5 µs stays stable up to γ_t ≈ 0.2 kg/s and explodes
+    /// above (see README, "Choice of γ_t"); 0.02 kg/s keeps a factor-ten margin while the
+    /// viscous branch still reaches the Coulomb limit μ·F_n of a resting grain
+    /// (≈ 1e-5 N) at slips of ~0.5 mm/s, small against the avalanche speeds (~0.1 m/s).
+    pub tangential_viscosity: f64,
+    /// Interparticle force ratio f = F_m/(m g) of two mean grains (dimensionless, ≥ 0).
+    /// f = 0 switches magnetism off entirely.
+    pub force_ratio: f64,
+    /// g (m/s²) in the definition f = F_m/(m·g) that fixes the magnetization. Default 9.8,
+    /// kept apart from `gravity` so that switching gravity off leaves the dipoles as they are.
+    pub force_ratio_gravity: f64,
+    /// Magnetic cutoff distance in mean diameters (paper: 6.25).
+    pub magnetic_cutoff_diameters: f64,
+    /// Whether the frictional left wall at x = 0 is present.
+    pub left_wall: bool,
+    /// The bottom at y = 0, 0 ≤ x ≤ L.
+    pub bottom: BottomMode,
+    /// Length L of the bottom in mean diameters (paper: 51.25).
+    pub bottom_length_diameters: f64,
+    /// Whether grains beyond the right end are removed once their distance from the
+    /// bottom-right corner exceeds the magnetic cutoff (each removal is an outflow event).
+    pub removal: bool,
+    /// Total number of grains to insert (paper: 12000); 0 switches insertion off.
+    pub insertion_count: u64,
+    /// One grain is inserted every this many steps (paper: 3000).
+    pub insertion_interval: u64,
+    /// Fired or gentle insertion.
+    pub insertion_mode: InsertionMode,
+    /// Impact speed (m/s) of fired grains (paper: 0.5).
+    pub impact_speed: f64,
+    /// Fired grains start this far (in mean diameters, gap between surfaces) above the highest
+    /// grain under their trajectory, with the downward speed that makes them arrive at
+    /// `impact_speed`.
+    pub fired_clearance_diameters: f64,
+    /// The gap between the left wall and a new grain's surface is uniform in [0, this × d],
+    /// d the new grain's diameter (paper: at most one diameter).
+    pub insertion_wall_gap_diameters: f64,
+    /// Gentle insertion waits while the grain it would rest on moves faster than this (m/s).
+    pub insertion_rest_speed: f64,
+    /// Fraction η of each grain's summed normal contact forces that presses it on the front
+    /// and back walls (paper set (c): 0.04; 0 switches the side-wall model off).
+    pub side_wall_fraction: f64,
+    /// A grain faster than this (m/s) means the integration blew up (default 50 m/s; a grain
+    /// falling freely from the top of a 5 cm pile reaches 1 m/s).
+    pub max_speed: f64,
+}
+
+impl Default for Config {
+    fn default() -> Config {
+        Config {
+            seed: 1,
+            time_step: 5e-6,
+            gravity: 9.8,
+            density: 7500.0,
+            diameter_min: 0.7e-3,
+            diameter_max: 0.9e-3,
+            diameter_draws: 4,
+            youngs_modulus: 1.5e7,
+            poisson_ratio: 0.3,
+            wall_youngs_modulus: 1.5e7,
+            wall_poisson_ratio: 0.3,
+            damping_constant: None,
+            restitution: 0.86,
+            restitution_speed: 0.5,
+            friction_particle: 0.5,
+            friction_wall: 0.7,
+            tangential_viscosity: 0.02,
+            force_ratio: 0.0,
+            force_ratio_gravity: 9.8,
+            magnetic_cutoff_diameters: 6.25,
+            left_wall: true,
+            bottom: BottomMode::Sticky,
+            bottom_length_diameters: 51.25,
+            removal: true,
+            insertion_count: 12_000,
+            insertion_interval: 3000,
+            insertion_mode: InsertionMode::Fired,
+            impact_speed: 0.5,
+            fired_clearance_diameters: 1.0,
+            insertion_wall_gap_diameters: 1.0,
+            insertion_rest_speed: 0.05,
+            side_wall_fraction: 0.0,
+            max_speed: 50.0,
+        }
+    }
+}
+
+impl Config {
+    /// The paper's set `set` at interparticle force ratio `f`.
+    pub fn paper(set: PaperSet, f: f64) -> Config {
+        let mut c = Config {
+            force_ratio: f,
+            ..Config::default()
+        };
+        match set {
+            PaperSet::A => {}
+            PaperSet::B => c.insertion_mode = InsertionMode::Gentle,
+            PaperSet::C => c.side_wall_fraction = 0.04,
+        }
+        c
+    }
+
+    /// An empty world for user experiments: no walls, no bottom, no gravity, no insertion, no
+    /// removal; materials, friction and magnetism as in the paper.
+    pub fn empty() -> Config {
+        Config {
+            gravity: 0.0,
+            left_wall: false,
+            bottom: BottomMode::None,
+            removal: false,
+            insertion_count: 0,
+            ..Config::default()
+        }
+    }
+
+    /// Mean diameter D̄ (m) of generated grains: the mean of a uniform draw, (min + max)/2.
+    pub fn mean_diameter(&self) -> f64 {
+        0.5 * (self.diameter_min + self.diameter_max)
+    }
+
+    /// Mass (kg) of a grain of diameter `d` (m): ρπd³/6.
+    pub fn mass_of(&self, d: f64) -> f64 {
+        self.density * std::f64::consts::PI * d * d * d / 6.0
+    }
+
+    /// Bottom length L (m).
+    pub fn bottom_length(&self) -> f64 {
+        self.bottom_length_diameters * self.mean_diameter()
+    }
+
+    /// Magnetic cutoff distance (m).
+    pub fn magnetic_cutoff(&self) -> f64 {
+        self.magnetic_cutoff_diameters * self.mean_diameter()
+    }
+
+    /// Effective modulus E* (Pa) of a grain–grain contact.
+    pub fn particle_modulus(&self) -> f64 {
+        hertz::effective_modulus(
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.youngs_modulus,
+            self.poisson_ratio,
+        )
+    }
+
+    /// Effective modulus E* (Pa) of a grain–wall contact.
+    pub fn wall_modulus(&self) -> f64 {
+        hertz::effective_modulus(
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.wall_youngs_modulus,
+            self.wall_poisson_ratio,
+        )
+    }
+
+    /// The damping constant A (s) in use: the explicit one, or the calibrated one.
+    pub fn resolved_damping_constant(&self) -> Result<f64> {
+        if let Some(a) = self.damping_constant {
+            require_non_negative("damping constant", a)?;
+            return Ok(a);
+        }
+        let d = self.mean_diameter();
+        let k = hertz::stiffness(
+            self.particle_modulus(),
+            hertz::effective_radius(d / 2.0, d / 2.0),
+        );
+        hertz::damping_for_restitution(
+            self.restitution,
+            self.restitution_speed,
+            k,
+            0.5 * self.mass_of(d),
+        )
+    }
+
+    /// Checks every value: finite, in range and consistent. Returns the first problem found.
+    pub fn validate(&self) -> Result<()> {
+        require_positive("time_step", self.time_step)?;
+        if self.time_step > 1e-3 {
+            return Err(Error::InvalidArgument(format!(
+                "time_step {} s is far above any contact time of these grains",
+                self.time_step
+            )));
+        }
+        require_non_negative("gravity", self.gravity)?;
+        require_positive("density", self.density)?;
+        require_positive("diameter_min", self.diameter_min)?;
+        require_positive("diameter_max", self.diameter_max)?;
+        if self.diameter_min > self.diameter_max {
+            return Err(Error::InvalidArgument(format!(
+                "empty diameter range: diameter_min {} > diameter_max {}",
+                self.diameter_min, self.diameter_max
+            )));
+        }
+        if self.diameter_draws == 0 {
+            return Err(Error::InvalidArgument("diameter_draws must be >= 1".into()));
+        }
+        require_positive("youngs_modulus", self.youngs_modulus)?;
+        require_range("poisson_ratio", self.poisson_ratio, -1.0, 0.5)?;
+        require_positive("wall_youngs_modulus", self.wall_youngs_modulus)?;
+        require_range("wall_poisson_ratio", self.wall_poisson_ratio, -1.0, 0.5)?;
+        if let Some(a) = self.damping_constant {
+            require_non_negative("damping_constant", a)?;
+        } else {
+            require_range("restitution", self.restitution, 0.0, 1.0)?;
+            if self.restitution <= 0.0 {
+                return Err(Error::InvalidArgument("restitution must be > 0".into()));
+            }
+            require_positive("restitution_speed", self.restitution_speed)?;
+        }
+        require_non_negative("friction_particle", self.friction_particle)?;
+        require_non_negative("friction_wall", self.friction_wall)?;
+        require_non_negative("tangential_viscosity", self.tangential_viscosity)?;
+        require_non_negative("force_ratio", self.force_ratio)?;
+        require_positive("force_ratio_gravity", self.force_ratio_gravity)?;
+        require_positive("magnetic_cutoff_diameters", self.magnetic_cutoff_diameters)?;
+        require_positive("bottom_length_diameters", self.bottom_length_diameters)?;
+        if self.insertion_count > 0 && self.insertion_interval == 0 {
+            return Err(Error::InvalidArgument(
+                "insertion_interval must be >= 1".into(),
+            ));
+        }
+        require_non_negative("impact_speed", self.impact_speed)?;
+        require_non_negative("fired_clearance_diameters", self.fired_clearance_diameters)?;
+        if self.insertion_mode == InsertionMode::Fired {
+            let drop = self.fired_clearance_diameters * self.mean_diameter();
+            if self.impact_speed * self.impact_speed < 2.0 * self.gravity * drop {
+                return Err(Error::InvalidArgument(format!(
+                    "impact_speed {} m/s is below the free-fall speed over the fired clearance \
+                     ({} m): lower fired_clearance_diameters",
+                    self.impact_speed, drop
+                )));
+            }
+        }
+        require_non_negative(
+            "insertion_wall_gap_diameters",
+            self.insertion_wall_gap_diameters,
+        )?;
+        require_non_negative("insertion_rest_speed", self.insertion_rest_speed)?;
+        require_range("side_wall_fraction", self.side_wall_fraction, 0.0, 1.0)?;
+        require_positive("max_speed", self.max_speed)?;
+        require_finite("max_speed", self.max_speed)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_the_paper_sets_differ_by_one_setting() {
+        Config::default().validate().unwrap();
+        assert_eq!(
+            Config::paper(PaperSet::B, 0.0).insertion_mode,
+            InsertionMode::Gentle
+        );
+        assert_eq!(Config::paper(PaperSet::C, 0.0).side_wall_fraction, 0.04);
+        assert!((Config::default().bottom_length() - 0.041).abs() < 1e-15);
+        assert!((Config::default().magnetic_cutoff() - 0.005).abs() < 1e-15);
+    }
+
+    #[test]
+    fn bad_values_are_rejected_with_a_message() {
+        let cases: Vec<(Config, &str)> = vec![
+            (
+                Config {
+                    time_step: 0.0,
+                    ..Config::default()
+                },
+                "time_step",
+            ),
+            (
+                Config {
+                    time_step: f64::NAN,
+                    ..Config::default()
+                },
+                "time_step",
+            ),
+            (
+                Config {
+                    force_ratio: -1.0,
+                    ..Config::default()
+                },
+                "force_ratio",
+            ),
+            (
+                Config {
+                    diameter_min: 1e-3,
+                    ..Config::default()
+                },
+                "empty diameter range",
+            ),
+            (
+                Config {
+                    density: f64::INFINITY,
+                    ..Config::default()
+                },
+                "density",
+            ),
+            (
+                Config {
+                    diameter_min: -1.0,
+                    ..Config::default()
+                },
+                "diameter_min",
+            ),
+            (
+                Config {
+                    poisson_ratio: 0.7,
+                    ..Config::default()
+                },
+                "poisson_ratio",
+            ),
+            (
+                Config {
+                    side_wall_fraction: 2.0,
+                    ..Config::default()
+                },
+                "side_wall_fraction",
+            ),
+            (
+                Config {
+                    fired_clearance_diameters: 100.0,
+                    ..Config::default()
+                },
+                "impact_speed",
+            ),
+        ];
+        for (c, needle) in cases {
+            let e = c.validate().unwrap_err();
+            assert!(
+                e.to_string().contains(needle),
+                "{e} should mention {needle}"
+            );
+        }
+    }
+}

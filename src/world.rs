@@ -1,0 +1,738 @@
+//! The simulation: state, the step loop and the queries.
+//!
+//! One step: forces → integrate → stick → remove → insert → events.
+//!
+//! 1. **Forces** at positions x(t) with velocity estimates v(t): gravity, grain–grain contacts
+//!    ([`hertz`] + [`friction`]), walls ([`walls`]), dipoles ([`dipole`], skipped entirely at
+//!    f = 0), side walls ([`side_walls`], skipped at η = 0).
+//! 2. **Integrate** ([`crate::integrator`]): leap-frog translation, Euler rotation.
+//! 3. **Stick**: a grain touching the sticky bottom is frozen for good.
+//! 4. **Remove**: a grain right of the bottom whose distance from the bottom-right corner
+//!    exceeds the magnetic cutoff leaves the system; an outflow event (id, step) is recorded.
+//! 5. **Insert**: when due, a new grain (see [`crate::insertion`]).
+//!
+//! Determinism: given the configuration and seed, every operation runs in an order fixed by the
+//! state alone, so trajectories are bit-identical run after run on the same build and machine.
+
+use crate::config::{BottomMode, Config};
+use crate::error::{require_finite, require_positive, Error, Result};
+use crate::insertion::{self, InsertionStats, PendingGrain};
+use crate::integrator::leapfrog_step;
+use crate::interactions::{dipole, friction, hertz, side_walls, walls};
+use crate::neighbors::CellGrid;
+use crate::particles::{NewGrain, ParticleId, Particles};
+use crate::rng::Rng;
+
+/// The id that stands for the left wall in a [`Contact`].
+pub const WALL_LEFT: ParticleId = u64::MAX;
+/// The id that stands for the (elastic) bottom in a [`Contact`].
+pub const WALL_BOTTOM: ParticleId = u64::MAX - 1;
+
+/// One grain leaving the system on the right.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OutflowEvent {
+    /// Id of the grain that left.
+    pub id: ParticleId,
+    /// Step count at the end of the step in which it left (time = step · dt).
+    pub step: u64,
+}
+
+/// One contact of the last force evaluation.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Contact {
+    /// First grain.
+    pub a: ParticleId,
+    /// Second grain, or [`WALL_LEFT`] / [`WALL_BOTTOM`].
+    pub b: ParticleId,
+    /// Normal force (N, ≥ 0, repulsive).
+    pub normal_force: f64,
+    /// Tangential force on `a` (N) along t = ẑ × n, n the unit vector from a to b (for a wall,
+    /// from the wall into the grain, with the sign convention of [`walls`]).
+    pub tangential_force: f64,
+}
+
+/// Energies of the current state (J).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energies {
+    /// Translational plus rotational kinetic energy (J) of the moving grains.
+    pub kinetic: f64,
+    /// Σ m·g·y (J), frozen grains included.
+    pub gravitational: f64,
+    /// Elastic energy of the Hertz contacts, (2/5)·k·δ^{5/2} each (J).
+    pub elastic: f64,
+    /// Dipole energy of the pairs within the cutoff (J).
+    pub magnetic: f64,
+}
+
+impl Energies {
+    /// Sum of the four energies (J).
+    pub fn total(&self) -> f64 {
+        self.kinetic + self.gravitational + self.elastic + self.magnetic
+    }
+}
+
+/// A grain placed by the user.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleSpec {
+    /// Centre (m).
+    pub x: f64,
+    /// Centre (m).
+    pub y: f64,
+    /// Velocity (m/s).
+    pub vx: f64,
+    /// Velocity (m/s).
+    pub vy: f64,
+    /// Angular velocity (rad/s), counter-clockwise positive.
+    pub omega: f64,
+    /// Diameter (m).
+    pub diameter: f64,
+}
+
+/// A snapshot of one grain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParticleState {
+    /// Stable id.
+    pub id: ParticleId,
+    /// Centre (m).
+    pub x: f64,
+    /// Centre (m).
+    pub y: f64,
+    /// Velocity (m/s), time-centred estimate.
+    pub vx: f64,
+    /// Velocity (m/s), time-centred estimate.
+    pub vy: f64,
+    /// Angular velocity (rad/s).
+    pub omega: f64,
+    /// Diameter (m).
+    pub diameter: f64,
+    /// Total force of the last evaluation (N).
+    pub fx: f64,
+    /// Total force of the last evaluation (N).
+    pub fy: f64,
+    /// Whether the grain is frozen on the sticky bottom.
+    pub frozen: bool,
+}
+
+/// Constants derived from the configuration once.
+#[derive(Clone, Debug)]
+struct Derived {
+    dt: f64,
+    damping: f64,
+    /// (4/3)·E* for grain–grain and grain–wall contacts (Pa).
+    k_particle: f64,
+    k_wall: f64,
+    bottom_length: f64,
+    cutoff: f64,
+    /// Scaled moment per unit volume: q = moment_per_volume · πd³/6.
+    magnetization: f64,
+}
+
+/// A simulation.
+#[derive(Clone, Debug)]
+pub struct World {
+    cfg: Config,
+    d: Derived,
+    p: Particles,
+    rng: Rng,
+    step: u64,
+    next_id: ParticleId,
+    max_radius: f64,
+    contacts: Vec<Contact>,
+    outflow: Vec<OutflowEvent>,
+    outflow_total: u64,
+    insertion: InsertionStats,
+    next_insertion_step: u64,
+    pending: Option<PendingGrain>,
+    contact_grid: CellGrid,
+    dipole_grid: CellGrid,
+    failure: Option<Error>,
+}
+
+impl World {
+    /// A new world with no grains. Validates `config` and calibrates the damping constant.
+    pub fn new(config: Config) -> Result<World> {
+        config.validate()?;
+        let mut world = World {
+            d: Derived {
+                dt: config.time_step,
+                damping: config.resolved_damping_constant()?,
+                k_particle: 4.0 / 3.0 * config.particle_modulus(),
+                k_wall: 4.0 / 3.0 * config.wall_modulus(),
+                bottom_length: config.bottom_length(),
+                cutoff: config.magnetic_cutoff(),
+                magnetization: 0.0,
+            },
+            rng: Rng::new(config.seed),
+            cfg: config,
+            p: Particles::default(),
+            step: 0,
+            next_id: 0,
+            max_radius: 0.0,
+            contacts: Vec::new(),
+            outflow: Vec::new(),
+            outflow_total: 0,
+            insertion: InsertionStats::default(),
+            next_insertion_step: 0,
+            pending: None,
+            contact_grid: CellGrid::default(),
+            dipole_grid: CellGrid::default(),
+            failure: None,
+        };
+        world.set_force_ratio(world.cfg.force_ratio)?;
+        Ok(world)
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    /// The damping constant A (s) in use (explicit or calibrated).
+    pub fn damping_constant(&self) -> f64 {
+        self.d.damping
+    }
+
+    /// Changes the interparticle force ratio f during a run; every grain's moment follows.
+    pub fn set_force_ratio(&mut self, f: f64) -> Result<()> {
+        require_finite("force_ratio", f)?;
+        if f < 0.0 {
+            return Err(Error::InvalidArgument(format!(
+                "force_ratio must be >= 0, got {f}"
+            )));
+        }
+        self.cfg.force_ratio = f;
+        let c = &self.cfg;
+        let m = dipole::magnetization_from_force_ratio(
+            f,
+            c.density,
+            c.force_ratio_gravity,
+            c.mean_diameter(),
+        );
+        self.d.magnetization = m;
+        for i in 0..self.p.len() {
+            self.p.moment[i] =
+                dipole::scaled_moment(dipole::dipole_moment(m, 2.0 * self.p.radius[i]));
+        }
+        Ok(())
+    }
+
+    /// Adds a grain; fails if a value is not finite, the diameter not positive, the grain lies
+    /// inside a wall or below the bottom, or it overlaps a grain already there.
+    pub fn add_particle(&mut self, s: ParticleSpec) -> Result<ParticleId> {
+        for (name, v) in [
+            ("x", s.x),
+            ("y", s.y),
+            ("vx", s.vx),
+            ("vy", s.vy),
+            ("omega", s.omega),
+        ] {
+            require_finite(name, v)?;
+        }
+        require_positive("diameter", s.diameter)?;
+        if s.diameter > 1.0 {
+            return Err(Error::InvalidArgument(format!(
+                "diameter {} m is not a grain",
+                s.diameter
+            )));
+        }
+        let r = 0.5 * s.diameter;
+        if self.cfg.left_wall && s.x - r < 0.0 {
+            return Err(Error::OutsideBox(format!(
+                "grain at x = {} m with radius {r} m is inside the left wall",
+                s.x
+            )));
+        }
+        if self.cfg.bottom != BottomMode::None
+            && walls::bottom_contact(s.x, s.y, r, self.d.bottom_length).overlap > 0.0
+        {
+            return Err(Error::OutsideBox(format!(
+                "grain at (x, y) = ({}, {}) m with radius {r} m is inside the bottom",
+                s.x, s.y
+            )));
+        }
+        for j in 0..self.p.len() {
+            let reach = r + self.p.radius[j];
+            let (dx, dy) = (self.p.x[j] - s.x, self.p.y[j] - s.y);
+            if dx * dx + dy * dy < reach * reach {
+                return Err(Error::Overlap(format!(
+                    "grain at ({}, {}) m overlaps grain {} at ({}, {}) m",
+                    s.x, s.y, self.p.id[j], self.p.x[j], self.p.y[j]
+                )));
+            }
+        }
+        Ok(self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter))
+    }
+
+    fn push_grain(
+        &mut self,
+        x: f64,
+        y: f64,
+        vx: f64,
+        vy: f64,
+        omega: f64,
+        diameter: f64,
+    ) -> ParticleId {
+        let id = self.next_id;
+        self.next_id += 1;
+        let r = 0.5 * diameter;
+        self.max_radius = self.max_radius.max(r);
+        let moment = dipole::scaled_moment(dipole::dipole_moment(self.d.magnetization, diameter));
+        self.p.push(NewGrain {
+            id,
+            x,
+            y,
+            vx,
+            vy,
+            omega,
+            radius: r,
+            mass: self.cfg.mass_of(diameter),
+            moment,
+        });
+        id
+    }
+
+    /// Advances `steps` steps. On numerical instability the world stops at the offending step,
+    /// reports [`Error::Unstable`] and refuses further steps.
+    pub fn step(&mut self, steps: u64) -> Result<()> {
+        if let Some(e) = &self.failure {
+            return Err(e.clone());
+        }
+        for _ in 0..steps {
+            if let Err(e) = self.step_once() {
+                self.failure = Some(e.clone());
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// Marks the world unusable (used by the FFI layer after a panic).
+    pub fn poison(&mut self) {
+        self.failure = Some(Error::Poisoned);
+    }
+
+    /// The error that stopped this world, if any.
+    pub fn failure(&self) -> Option<&Error> {
+        self.failure.as_ref()
+    }
+
+    fn step_once(&mut self) -> Result<()> {
+        self.compute_forces()?;
+        if let Some(i) = leapfrog_step(&mut self.p, self.d.dt, self.cfg.max_speed) {
+            return Err(Error::Unstable(format!(
+                "grain {} reached velocity ({}, {}) m/s, spin {} rad/s at step {} \
+                 (max_speed {} m/s): reduce time_step or tangential_viscosity",
+                self.p.id[i],
+                self.p.vx[i],
+                self.p.vy[i],
+                self.p.omega[i],
+                self.step + 1,
+                self.cfg.max_speed
+            )));
+        }
+        self.step += 1;
+        if self.cfg.bottom == BottomMode::Sticky {
+            for i in 0..self.p.len() {
+                if !self.p.is_frozen(i)
+                    && walls::touches_bottom(
+                        self.p.x[i],
+                        self.p.y[i],
+                        self.p.radius[i],
+                        self.d.bottom_length,
+                    )
+                {
+                    self.p.freeze(i);
+                }
+            }
+        }
+        if self.cfg.removal {
+            self.remove_outflow();
+        }
+        if self.insertion.inserted < self.cfg.insertion_count
+            && self.step >= self.next_insertion_step
+        {
+            self.insert_due_grain();
+        }
+        Ok(())
+    }
+
+    fn remove_outflow(&mut self) {
+        let (l, cut2) = (self.d.bottom_length, self.d.cutoff * self.d.cutoff);
+        let mut i = 0;
+        while i < self.p.len() {
+            let dx = self.p.x[i] - l;
+            let y = self.p.y[i];
+            if dx > 0.0 && dx * dx + y * y > cut2 {
+                self.outflow.push(OutflowEvent {
+                    id: self.p.id[i],
+                    step: self.step,
+                });
+                self.outflow_total += 1;
+                self.p.swap_remove(i);
+            } else {
+                i += 1;
+            }
+        }
+    }
+
+    fn insert_due_grain(&mut self) {
+        let grain = match self.pending.take() {
+            Some(g) => g,
+            None => insertion::draw_grain(&self.cfg, &mut self.rng),
+        };
+        match insertion::placement(&self.cfg, &self.p, &grain) {
+            Some((y, vy)) => {
+                self.push_grain(grain.x, y, 0.0, vy, 0.0, grain.diameter);
+                self.insertion.inserted += 1;
+                self.next_insertion_step += self.cfg.insertion_interval;
+            }
+            None => {
+                if !grain.waited {
+                    self.insertion.postponed_insertions += 1;
+                }
+                self.insertion.postponed_steps += 1;
+                self.pending = Some(PendingGrain {
+                    waited: true,
+                    ..grain
+                });
+            }
+        }
+    }
+
+    fn compute_forces(&mut self) -> Result<()> {
+        let g = self.cfg.gravity;
+        let p = &mut self.p;
+        let n = p.len();
+        for i in 0..n {
+            p.fx[i] = 0.0;
+            p.fy[i] = -p.mass[i] * g;
+            p.torque[i] = 0.0;
+            p.normal_sum[i] = 0.0;
+        }
+        self.contacts.clear();
+        let d = &self.d;
+        let (mu_p, mu_w, gamma) = (
+            self.cfg.friction_particle,
+            self.cfg.friction_wall,
+            self.cfg.tangential_viscosity,
+        );
+        let mut worst: Option<(usize, usize, f64)> = None;
+
+        // Grain–grain contacts.
+        self.contact_grid.build(&p.x, &p.y, 2.0 * self.max_radius);
+        let contacts = &mut self.contacts;
+        self.contact_grid.for_each_candidate_pair(|i, j| {
+            let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
+            let reach = p.radius[i] + p.radius[j];
+            let r2 = dx * dx + dy * dy;
+            if r2 >= reach * reach || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
+                return;
+            }
+            let r = r2.sqrt();
+            let overlap = reach - r;
+            let (nx, ny) = (dx / r, dy / r);
+            let (dvx, dvy) = (p.vx_est[j] - p.vx_est[i], p.vy_est[j] - p.vy_est[i]);
+            let r_eff = p.radius[i] * p.radius[j] / reach;
+            let k = d.k_particle * r_eff.sqrt();
+            let normal = hertz::normal_force(k, d.damping, overlap, -(dvx * nx + dvy * ny));
+            // Lever arms from each centre to the contact point, which sits in the middle of the
+            // overlap: a_i + a_j = r, so friction conserves angular momentum exactly.
+            let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
+            // t = z × n; slip of i's contact point relative to j's along t.
+            let slip = -(dvx * -ny + dvy * nx) + p.omega[i] * arm_i + p.omega[j] * arm_j;
+            let ft = friction::tangential_force(slip, gamma, mu_p, normal);
+            let (fx, fy) = (-normal * nx - ft * ny, -normal * ny + ft * nx);
+            p.fx[i] += fx;
+            p.fy[i] += fy;
+            p.fx[j] -= fx;
+            p.fy[j] -= fy;
+            p.torque[i] += arm_i * ft;
+            p.torque[j] += arm_j * ft;
+            p.normal_sum[i] += normal;
+            p.normal_sum[j] += normal;
+            contacts.push(Contact {
+                a: p.id[i],
+                b: p.id[j],
+                normal_force: normal,
+                tangential_force: ft,
+            });
+            let depth = overlap / p.radius[i].min(p.radius[j]);
+            if worst.is_none_or(|w| depth > w.2) {
+                worst = Some((i, j, depth));
+            }
+        });
+        if let Some((i, j, depth)) = worst {
+            if depth > 0.5 {
+                return Err(Error::Unstable(format!(
+                    "grains {} and {} overlap by {:.3} of the smaller radius at step {}: the contact \
+                     law broke down (time step too large or grains driven together too fast)",
+                    p.id[i], p.id[j], depth, self.step
+                )));
+            }
+        }
+
+        // Walls.
+        let bottom_elastic = self.cfg.bottom == BottomMode::Elastic;
+        for i in 0..n {
+            if p.mobility[i] == 0.0 {
+                continue;
+            }
+            let r = p.radius[i];
+            let mut surfaces = [None, None];
+            if self.cfg.left_wall {
+                surfaces[0] = Some((walls::left_wall_contact(p.x[i], r), WALL_LEFT));
+            }
+            if bottom_elastic {
+                surfaces[1] = Some((
+                    walls::bottom_contact(p.x[i], p.y[i], r, d.bottom_length),
+                    WALL_BOTTOM,
+                ));
+            }
+            for (c, wall_id) in surfaces.into_iter().flatten() {
+                if c.overlap <= 0.0 {
+                    continue;
+                }
+                if c.overlap > 0.5 * r {
+                    return Err(Error::Unstable(format!(
+                        "grain {} is {:.3} radii deep in a wall at step {}",
+                        p.id[i],
+                        c.overlap / r,
+                        self.step
+                    )));
+                }
+                let (vx, vy) = (p.vx_est[i], p.vy_est[i]);
+                let k = d.k_wall * r.sqrt();
+                let normal = hertz::normal_force(k, d.damping, c.overlap, -(vx * c.nx + vy * c.ny));
+                let ft = friction::tangential_force(
+                    walls::slip(&c, vx, vy, p.omega[i], r),
+                    gamma,
+                    mu_w,
+                    normal,
+                );
+                let (fx, fy, torque) = walls::force_and_torque(&c, normal, ft, r);
+                p.fx[i] += fx;
+                p.fy[i] += fy;
+                p.torque[i] += torque;
+                p.normal_sum[i] += normal;
+                self.contacts.push(Contact {
+                    a: p.id[i],
+                    b: wall_id,
+                    normal_force: normal,
+                    tangential_force: ft,
+                });
+            }
+        }
+
+        // Dipoles: skipped entirely at f = 0.
+        if self.cfg.force_ratio > 0.0 {
+            let cut2 = d.cutoff * d.cutoff;
+            self.dipole_grid.build(&p.x, &p.y, d.cutoff);
+            self.dipole_grid.for_each_candidate_pair(|i, j| {
+                let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
+                let r2 = dx * dx + dy * dy;
+                if r2 >= cut2 || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
+                    return;
+                }
+                let (fx, fy) = dipole::pair_force_scaled(dx, dy, r2, p.moment[i] * p.moment[j]);
+                p.fx[j] += fx;
+                p.fy[j] += fy;
+                p.fx[i] -= fx;
+                p.fy[i] -= fy;
+            });
+        }
+
+        // Side walls: skipped at eta = 0.
+        let eta = self.cfg.side_wall_fraction;
+        if eta > 0.0 {
+            for i in 0..n {
+                if p.mobility[i] == 0.0 {
+                    continue;
+                }
+                let (fx, fy) = side_walls::side_wall_force(
+                    p.vx_est[i],
+                    p.vy_est[i],
+                    p.normal_sum[i],
+                    eta,
+                    gamma,
+                    mu_w,
+                );
+                p.fx[i] += fx;
+                p.fy[i] += fy;
+            }
+        }
+        Ok(())
+    }
+
+    // ----- queries -----
+
+    /// Steps taken so far.
+    pub fn step_count(&self) -> u64 {
+        self.step
+    }
+
+    /// Simulated time (s): steps × dt.
+    pub fn time(&self) -> f64 {
+        self.step as f64 * self.d.dt
+    }
+
+    /// Grains in the system (frozen ones included).
+    pub fn particle_count(&self) -> usize {
+        self.p.len()
+    }
+
+    /// Grains frozen on the sticky bottom.
+    pub fn frozen_count(&self) -> usize {
+        (0..self.p.len()).filter(|&i| self.p.is_frozen(i)).count()
+    }
+
+    /// Ids in internal order (the order of every other per-grain query).
+    pub fn ids(&self) -> &[ParticleId] {
+        &self.p.id
+    }
+
+    /// Centres (m), x coordinates in internal order.
+    pub fn x(&self) -> &[f64] {
+        &self.p.x
+    }
+
+    /// Centres (m), y coordinates in internal order.
+    pub fn y(&self) -> &[f64] {
+        &self.p.y
+    }
+
+    /// Radii (m) in internal order.
+    pub fn radii(&self) -> &[f64] {
+        &self.p.radius
+    }
+
+    /// Velocity estimates (m/s) at the current time, in internal order.
+    pub fn velocities(&self) -> (&[f64], &[f64]) {
+        (&self.p.vx_est, &self.p.vy_est)
+    }
+
+    /// Angular velocities (rad/s) in internal order.
+    pub fn angular_velocities(&self) -> &[f64] {
+        &self.p.omega
+    }
+
+    /// Total forces (N) of the last force evaluation, in internal order.
+    pub fn forces(&self) -> (&[f64], &[f64]) {
+        (&self.p.fx, &self.p.fy)
+    }
+
+    /// Whether grain `index` (internal order) is frozen on the sticky bottom.
+    pub fn is_frozen(&self, index: usize) -> bool {
+        self.p.is_frozen(index)
+    }
+
+    /// Snapshot of the grain with id `id`, if it is in the system.
+    pub fn particle(&self, id: ParticleId) -> Option<ParticleState> {
+        let i = self.p.id.iter().position(|&x| x == id)?;
+        Some(self.state_at(i))
+    }
+
+    /// Snapshot of every grain, in internal order.
+    pub fn particles(&self) -> Vec<ParticleState> {
+        (0..self.p.len()).map(|i| self.state_at(i)).collect()
+    }
+
+    fn state_at(&self, i: usize) -> ParticleState {
+        let p = &self.p;
+        ParticleState {
+            id: p.id[i],
+            x: p.x[i],
+            y: p.y[i],
+            vx: p.vx_est[i],
+            vy: p.vy_est[i],
+            omega: p.omega[i],
+            diameter: 2.0 * p.radius[i],
+            fx: p.fx[i],
+            fy: p.fy[i],
+            frozen: p.is_frozen(i),
+        }
+    }
+
+    /// Contacts of the last force evaluation (at the positions before the last step).
+    pub fn contacts(&self) -> &[Contact] {
+        &self.contacts
+    }
+
+    /// Outflow events not yet taken.
+    pub fn pending_outflow(&self) -> &[OutflowEvent] {
+        &self.outflow
+    }
+
+    /// Takes the first `count` pending outflow events (all if `count` ≥ pending).
+    pub fn take_outflow(&mut self, count: usize) -> Vec<OutflowEvent> {
+        let count = count.min(self.outflow.len());
+        self.outflow.drain(..count).collect()
+    }
+
+    /// Outflow events since the start.
+    pub fn outflow_total(&self) -> u64 {
+        self.outflow_total
+    }
+
+    /// Insertion counters.
+    pub fn insertion_stats(&self) -> InsertionStats {
+        self.insertion
+    }
+
+    /// Energies of the current state (J). Costs one pair search.
+    pub fn energies(&self) -> Energies {
+        let p = &self.p;
+        let g = self.cfg.gravity;
+        let mut e = Energies::default();
+        for i in 0..p.len() {
+            e.gravitational += p.mass[i] * g * p.y[i];
+            if !p.is_frozen(i) {
+                let v2 = p.vx_est[i] * p.vx_est[i] + p.vy_est[i] * p.vy_est[i];
+                e.kinetic +=
+                    0.5 * p.mass[i] * v2 + 0.5 * p.omega[i] * p.omega[i] / p.inv_inertia[i];
+            }
+            let r = p.radius[i];
+            if self.cfg.left_wall {
+                e.elastic += hertz::elastic_energy(self.d.k_wall * r.sqrt(), r - p.x[i]);
+            }
+            if self.cfg.bottom == BottomMode::Elastic {
+                let c = walls::bottom_contact(p.x[i], p.y[i], r, self.d.bottom_length);
+                e.elastic += hertz::elastic_energy(self.d.k_wall * r.sqrt(), c.overlap);
+            }
+        }
+        let mut grid = CellGrid::default();
+        grid.build(&p.x, &p.y, 2.0 * self.max_radius.max(1e-12));
+        grid.for_each_candidate_pair(|i, j| {
+            let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
+            let reach = p.radius[i] + p.radius[j];
+            let r = dx.hypot(dy);
+            if r < reach {
+                let k = self.d.k_particle * (p.radius[i] * p.radius[j] / reach).sqrt();
+                e.elastic += hertz::elastic_energy(k, reach - r);
+            }
+        });
+        if self.cfg.force_ratio > 0.0 {
+            let mut grid = CellGrid::default();
+            grid.build(&p.x, &p.y, self.d.cutoff);
+            let scale = 1.0 / (3.0 * dipole::MU0_OVER_4PI);
+            grid.for_each_candidate_pair(|i, j| {
+                let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
+                if dx * dx + dy * dy < self.d.cutoff * self.d.cutoff {
+                    // moment = S·sqrt(3 mu0/4pi): S1 S2 = q1 q2 / (3 mu0/4pi)
+                    let s1s2 = p.moment[i] * p.moment[j] * scale;
+                    e.magnetic += dipole::energy(dx, dy, 1.0, s1s2);
+                }
+            });
+        }
+        e
+    }
+
+    /// Mean diameter D̄ (m) of the configuration.
+    pub fn mean_diameter(&self) -> f64 {
+        self.cfg.mean_diameter()
+    }
+
+    /// Bottom length L (m).
+    pub fn bottom_length(&self) -> f64 {
+        self.d.bottom_length
+    }
+}
