@@ -11,9 +11,12 @@
 //! * **Fired**: placed `clearance` above y* (gap between surfaces) with the downward speed
 //!   √(v_impact² − 2·g·clearance), so that it hits the pile at v_impact (0.5 m/s in the paper,
 //!   the speed of a 16 D free fall).
-//! * **Gentle**: placed at y*, at rest, touching the grain below. If that grain is itself moving
-//!   faster than `insertion_rest_speed` (e.g. the previous grain is still bouncing), the
-//!   insertion is postponed to the next step; postponements are counted.
+//! * **Gentle**: placed at y*, at rest, touching the grain below.
+//!
+//! In both modes, unless the grain that defines y* is at rest (frozen on the bottom, or touching
+//! something and slower than `insertion_rest_speed`), i.e. while it is still in flight or
+//! bouncing, the insertion is postponed to the next step,
+//! so a new grain is never shot at or laid on a moving grain; postponements are counted.
 //!
 //! Insertions are due every `insertion_interval` steps on a fixed schedule; a postponed one is
 //! made as soon as possible and does not shift the schedule.
@@ -81,16 +84,19 @@ pub(crate) fn placement(cfg: &Config, p: &Particles, g: &PendingGrain) -> Option
     }
     // A gap of 1e-9 R keeps rounding from creating an overlap with the supporting grain.
     let support = support + 1e-9 * r;
-    match cfg.insertion_mode {
-        InsertionMode::Gentle => {
-            if let Some(j) = supporter {
-                let v2 = p.vx_est[j] * p.vx_est[j] + p.vy_est[j] * p.vy_est[j];
-                if v2 > cfg.insertion_rest_speed * cfg.insertion_rest_speed {
-                    return None;
-                }
-            }
-            Some((support, 0.0))
+    // The grain that would support the new one must be at rest on something: frozen, or
+    // touching something (a grain at the apex of a free flight is slow but not at rest) and
+    // slower than the rest speed. A new grain is never shot at, or laid on, a grain in flight.
+    if let Some(j) = supporter {
+        let v2 = p.vx_est[j] * p.vx_est[j] + p.vy_est[j] * p.vy_est[j];
+        let resting = p.is_frozen(j)
+            || (p.normal_sum[j] > 0.0 && v2 <= cfg.insertion_rest_speed * cfg.insertion_rest_speed);
+        if !resting {
+            return None;
         }
+    }
+    match cfg.insertion_mode {
+        InsertionMode::Gentle => Some((support, 0.0)),
         InsertionMode::Fired => {
             let clearance = cfg.fired_clearance_diameters * cfg.mean_diameter();
             let v2 = cfg.impact_speed * cfg.impact_speed - 2.0 * cfg.gravity * clearance;
