@@ -16,6 +16,8 @@
 
 pub mod config;
 pub mod error;
+#[allow(non_camel_case_types)]
+pub mod ffi;
 mod insertion;
 mod integrator;
 pub mod interactions;

@@ -1,0 +1,85 @@
+! A short pile from Fortran through include/magpile.f90: a 10 D bottom at f = 6, 200 fired
+! insertions. Checks the bookkeeping (inserted = in system + left), that no two grains overlap
+! by more than a Hertz contact allows (5 % of a radius under a pile's weight is already far
+! beyond the ~0.3 % a 30-grain pile produces), that the grains stay in the box, that errors
+! come back as codes with messages, and that the header's version matches the library.
+program test_pile
+  use, intrinsic :: iso_c_binding
+  use magpile
+  implicit none
+  type(magpile_config) :: cfg
+  type(magpile_simulation) :: sim
+  type(magpile_insertion_stats) :: stats
+  type(magpile_energies) :: energy
+  real(c_double), allocatable :: pos(:, :), d(:)
+  integer(c_int64_t) :: n, left, id
+  real(c_double) :: length, dist, worst
+  integer :: i, j, failures
+
+  failures = 0
+  call check(magpile_version_number() == MAGPILE_VERSION_NUMBER, "header and library versions agree")
+  call ok(magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg))
+  cfg%bottom_length_diameters = 10.0_c_double
+  cfg%insertion_count = 200
+  call ok(magpile_simulation_create(cfg, sim))
+
+  ! Bad input: a clear code and message, nothing else happens.
+  call check(magpile_sim_add_particle(sim%handle, -1.0_c_double, 0.01_c_double, 0.0_c_double, &
+       0.0_c_double, 0.0_c_double, 0.8e-3_c_double, id) == MAGPILE_OUTSIDE_BOX, "outside the box refused")
+  call check(index(magpile_last_error(), "left wall") > 0, "message names the wall")
+  call check(magpile_status_string(MAGPILE_OVERLAP) == "particles overlap", "status text")
+
+  call ok(magpile_sim_step(sim%handle, 200_c_int64_t * 3000_c_int64_t + 50000_c_int64_t))
+  call ok(magpile_sim_get_insertion_stats(sim%handle, stats))
+  call ok(magpile_sim_get_particle_count(sim%handle, n))
+  call ok(magpile_sim_get_outflow_total(sim%handle, left))
+  call ok(magpile_sim_get_bottom_length(sim%handle, length))
+  call ok(magpile_sim_get_energies(sim%handle, energy))
+  print '(a, i0, a, i0, a, i0)', "inserted ", stats%inserted, ", in system ", n, ", left ", left
+  call check(stats%inserted == 200, "all inserted")
+  call check(stats%inserted == n + left, "inserted = in system + left")
+  call check(left > 50, "grains leave over the open end")
+  call check(energy%magnetic < 0.0_c_double, "a magnetized pile binds")
+
+  call ok(magpile_simulation_positions(sim, pos))
+  call ok(magpile_simulation_diameters(sim, d))
+  call check(size(pos, 2) == n .and. size(d) == n, "array sizes")
+  worst = 0.0_c_double
+  do i = 1, int(n)
+    call check(pos(1, i) > 0.0_c_double, "right of the wall")
+    call check(pos(2, i) > 0.0_c_double .or. pos(1, i) > length, "above the bottom")
+    do j = i + 1, int(n)
+      dist = hypot(pos(1, i) - pos(1, j), pos(2, i) - pos(2, j))
+      worst = max(worst, (0.5_c_double * (d(i) + d(j)) - dist) / (0.5_c_double * min(d(i), d(j))))
+    end do
+  end do
+  print '(a, es10.3)', "deepest overlap / radius: ", worst
+  call check(worst < 0.05_c_double, "no overlap beyond what the Hertz contact allows")
+
+  call magpile_simulation_free(sim)
+  call magpile_simulation_free(sim)   ! second free is harmless
+  if (failures > 0) then
+    print '(i0, a)', failures, " check(s) failed"
+    error stop 1
+  end if
+  print '(a)', "test_pile (Fortran): all checks passed"
+
+contains
+
+  subroutine ok(status)
+    integer(c_int32_t), intent(in) :: status
+    if (status /= MAGPILE_OK) then
+      print '(a, i0, a, a)', "unexpected status ", status, ": ", magpile_last_error()
+      error stop 1
+    end if
+  end subroutine
+
+  subroutine check(cond, what)
+    logical, intent(in) :: cond
+    character(len=*), intent(in) :: what
+    if (.not. cond) then
+      print '(a, a)', "check failed: ", what
+      failures = failures + 1
+    end if
+  end subroutine
+end program test_pile

@@ -1,0 +1,17 @@
+//! The C ABI: a thin layer over [`crate::World`]. All of the crate's `unsafe` lives here.
+//!
+//! Conventions (see `include/magpile.h` for the user-facing text):
+//! * every function returns a `magpile_status` (0 = OK) unless it cannot fail;
+//! * outputs come last, through pointers; a bulk query takes `(buffer, capacity in elements,
+//!   *needed)`: it always writes the needed length, writes the data only when it fits, and a
+//!   NULL buffer with capacity 0 just asks for the size;
+//! * no panic crosses the boundary: a panic becomes `MAGPILE_PANIC` and poisons the simulation;
+//! * a thread-local message describes the last failure on the calling thread.
+
+mod config;
+mod sim;
+mod status;
+
+pub use config::*;
+pub use sim::*;
+pub use status::*;
