@@ -4,6 +4,7 @@
 pub mod alpha_shape;
 pub mod avalanches;
 pub mod statistics;
+pub mod steady_state;
 pub mod surface;
 
 /// One disk of a snapshot: centre and radius, all in metres.
