@@ -2,6 +2,7 @@
 //! so it can analyse data produced by any code (LAMMPS, LIGGGHTS, YADE dumps).
 
 pub mod alpha_shape;
+pub mod analysis;
 pub mod avalanches;
 pub mod statistics;
 pub mod steady_state;
