@@ -2,8 +2,10 @@
 //! so it can analyse data produced by any code (LAMMPS, LIGGGHTS, YADE dumps).
 
 pub mod alpha_shape;
+pub mod analysis;
 pub mod avalanches;
 pub mod statistics;
+pub mod steady_state;
 pub mod surface;
 
 /// One disk of a snapshot: centre and radius, all in metres.
