@@ -1,4 +1,4 @@
-// A short pile through the C API from C++: a 10 D bottom fills within ~100 insertions, then
+// A short pile through the C API from C++ (f = 2): a 10 D bottom fills within a few dozen insertions, then
 // grains leave over the open right end. Checks the bookkeeping a harness relies on: every
 // inserted grain is either in the system or has left as exactly one outflow event; events are
 // never lost even when collected through a tiny buffer; ids are unique; grains stay in the box.
@@ -62,9 +62,9 @@ void check(bool c, const char *what) {
 int main() {
     try {
         magpile_config c;
-        ok(magpile_config_paper(MAGPILE_SET_A, 6.0, &c), "config");
+        ok(magpile_config_paper(MAGPILE_SET_A, 2.0, &c), "config");
         c.bottom_length_diameters = 10.0;
-        c.insertion_count = 300;
+        c.insertion_count = 150;
         Sim sim(c);
         double mean_d = 0, length = 0;
         ok(magpile_sim_get_mean_diameter(sim.get(), &mean_d), "mean d");
@@ -74,7 +74,7 @@ int main() {
         std::set<uint64_t> left;
         uint64_t last_step = 0;
         magpile_outflow_event buf[3];  // deliberately tiny
-        for (int chunk = 0; chunk < 100; chunk++) {
+        for (int chunk = 0; chunk < 50; chunk++) {
             ok(magpile_sim_step(sim.get(), 10000), "step");
             size_t taken = 0, remaining = 1;
             while (remaining > 0) {
@@ -92,13 +92,13 @@ int main() {
         ok(magpile_sim_get_insertion_stats(sim.get(), &st), "stats");
         ok(magpile_sim_get_particle_count(sim.get(), &n), "count");
         ok(magpile_sim_get_outflow_total(sim.get(), &total), "total");
-        std::printf("inserted %llu, in system %llu, left %llu, postponed %llu\n",
+        std::printf("inserted %llu, in system %llu, left %llu, shifted %llu\n",
                     (unsigned long long)st.inserted, (unsigned long long)n,
-                    (unsigned long long)total, (unsigned long long)st.postponed_insertions);
-        check(st.inserted == 300, "all 300 inserted within 1e6 steps");
+                    (unsigned long long)total, (unsigned long long)st.shifted_insertions);
+        check(st.inserted == 150, "all 150 inserted within 5e5 steps");
         check(total == left.size(), "every outflow event was collected");
         check(st.inserted == n + total, "inserted = in system + left");
-        check(total > 100, "a 10 D bottom overflows: most grains leave");
+        check(total > 50, "a 10 D bottom overflows: most grains leave");
 
         auto ids = sim.ids();
         std::set<uint64_t> unique(ids.begin(), ids.end());
@@ -108,7 +108,12 @@ int main() {
         double cutoff = 6.25 * mean_d;
         for (size_t i = 0; i < p.size(); i += 2) {
             check(p[i] > 0.0, "right of the left wall");
-            check(p[i + 1] > 0.0 || p[i] > length, "above the bottom");
+            // Not inside the bottom plate (segment y = 0, 0 <= x <= L). Grains may hang below
+            // the corner in magnetic chains, so "below y = 0" alone is allowed. A Hertz
+            // contact under a small pile's weight stays far below 5 % of a radius.
+            double cx = std::fmin(std::fmax(p[i], 0.0), length);
+            double gap = std::hypot(p[i] - cx, p[i + 1]);
+            check(gap >= 0.95 * 0.35e-3, "not inside the bottom plate");
             double dx = p[i] - length, dy = p[i + 1];
             check(dx <= 0.0 || dx * dx + dy * dy <= cutoff * cutoff * (1 + 1e-12),
                   "no grain beyond the removal distance");

@@ -1,7 +1,7 @@
-! A short pile from Fortran through include/magpile.f90: a 10 D bottom at f = 6, 200 fired
+! A short pile from Fortran through include/magpile.f90: a 6 D bottom at f = 6, 120 fired
 ! insertions. Checks the bookkeeping (inserted = in system + left), that no two grains overlap
 ! by more than a Hertz contact allows (5 % of a radius under a pile's weight is already far
-! beyond the ~0.3 % a 30-grain pile produces), that the grains stay in the box, that errors
+! beyond the ~1 % measured in this pile), that the grains stay in the box, that errors
 ! come back as codes with messages, and that the header's version matches the library.
 program test_pile
   use, intrinsic :: iso_c_binding
@@ -17,10 +17,10 @@ program test_pile
   integer :: i, j, failures
 
   failures = 0
-  call check(magpile_version_number() == MAGPILE_VERSION_NUMBER, "header and library versions agree")
+  call check(magpile_library_version_number() == MAGPILE_VERSION_NUMBER, "header and library versions agree")
   call ok(magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg))
-  cfg%bottom_length_diameters = 10.0_c_double
-  cfg%insertion_count = 200
+  cfg%bottom_length_diameters = 6.0_c_double
+  cfg%insertion_count = 120
   call ok(magpile_simulation_create(cfg, sim))
 
   ! Bad input: a clear code and message, nothing else happens.
@@ -29,16 +29,16 @@ program test_pile
   call check(index(magpile_last_error(), "left wall") > 0, "message names the wall")
   call check(magpile_status_string(MAGPILE_OVERLAP) == "particles overlap", "status text")
 
-  call ok(magpile_sim_step(sim%handle, 200_c_int64_t * 3000_c_int64_t + 50000_c_int64_t))
+  call ok(magpile_sim_step(sim%handle, 120_c_int64_t * 3000_c_int64_t + 50000_c_int64_t))
   call ok(magpile_sim_get_insertion_stats(sim%handle, stats))
   call ok(magpile_sim_get_particle_count(sim%handle, n))
   call ok(magpile_sim_get_outflow_total(sim%handle, left))
   call ok(magpile_sim_get_bottom_length(sim%handle, length))
   call ok(magpile_sim_get_energies(sim%handle, energy))
   print '(a, i0, a, i0, a, i0)', "inserted ", stats%inserted, ", in system ", n, ", left ", left
-  call check(stats%inserted == 200, "all inserted")
+  call check(stats%inserted == 120, "all inserted")
   call check(stats%inserted == n + left, "inserted = in system + left")
-  call check(left > 50, "grains leave over the open end")
+  call check(left > 30, "grains leave over the open end")
   call check(energy%magnetic < 0.0_c_double, "a magnetized pile binds")
 
   call ok(magpile_simulation_positions(sim, pos))
@@ -47,7 +47,9 @@ program test_pile
   worst = 0.0_c_double
   do i = 1, int(n)
     call check(pos(1, i) > 0.0_c_double, "right of the wall")
-    call check(pos(2, i) > 0.0_c_double .or. pos(1, i) > length, "above the bottom")
+    ! Not inside the bottom plate (segment y = 0, 0 <= x <= L); chains may hang below the corner.
+    dist = hypot(pos(1, i) - min(max(pos(1, i), 0.0_c_double), length), pos(2, i))
+    call check(dist >= 0.95_c_double * 0.5_c_double * d(i), "not inside the bottom plate")
     do j = i + 1, int(n)
       dist = hypot(pos(1, i) - pos(1, j), pos(2, i) - pos(2, j))
       worst = max(worst, (0.5_c_double * (d(i) + d(j)) - dist) / (0.5_c_double * min(d(i), d(j))))

@@ -18,11 +18,12 @@ fn main() {
         world.step(chunk).unwrap();
         particle_steps += chunk * world.particle_count() as u64;
         println!(
-            "t = {:6.2} s  n = {:5}  frozen = {:4}  out = {:5}  wall {:.1} s",
+            "t = {:6.2} s  n = {:5}  frozen = {:4}  out = {:5}  postponed = {:?}  wall {:.1} s",
             world.time(),
             world.particle_count(),
             world.frozen_count(),
             world.outflow_total(),
+            world.insertion_stats(),
             t0.elapsed().as_secs_f64()
         );
     }

@@ -11,7 +11,6 @@
 module magpile
   use, intrinsic :: iso_c_binding
   implicit none
-  private :: c_strlen
 
   integer(c_int32_t), parameter :: MAGPILE_OK = 0
   integer(c_int32_t), parameter :: MAGPILE_NULL_POINTER = 1
@@ -99,6 +98,7 @@ module magpile
     integer(c_int64_t) :: inserted
     integer(c_int64_t) :: postponed_insertions
     integer(c_int64_t) :: postponed_steps
+    integer(c_int64_t) :: shifted_insertions
   end type magpile_insertion_stats
 
   type, bind(c) :: magpile_outflow_event
@@ -344,14 +344,16 @@ module magpile
       import :: c_ptr
       type(c_ptr) :: magpile_version_c
     end function
-    function magpile_version_number() bind(c, name="magpile_version_number")
+    ! magpile_version_number() in C; renamed because Fortran names are case-insensitive and
+    ! the parameter MAGPILE_VERSION_NUMBER (the header's version) takes the name.
+    function magpile_library_version_number() bind(c, name="magpile_version_number")
       import :: c_int32_t
-      integer(c_int32_t) :: magpile_version_number
+      integer(c_int32_t) :: magpile_library_version_number
     end function
-    function c_strlen(s) bind(c, name="strlen")
+    function magpile_c_strlen(s) bind(c, name="strlen")
       import :: c_ptr, c_size_t
       type(c_ptr), value :: s
-      integer(c_size_t) :: c_strlen
+      integer(c_size_t) :: magpile_c_strlen
     end function
   end interface
 
@@ -363,7 +365,7 @@ contains
     character(len=:), allocatable :: s
     character(kind=c_char), pointer :: chars(:)
     integer :: i, n
-    n = int(c_strlen(p))
+    n = int(magpile_c_strlen(p))
     call c_f_pointer(p, chars, [n])
     allocate(character(len=n) :: s)
     do i = 1, n
@@ -419,11 +421,13 @@ contains
     type(magpile_simulation), intent(in) :: sim
     real(c_double), allocatable, target, intent(out) :: pos(:, :)
     integer(c_int32_t) :: status
-    integer(c_size_t) :: needed
+    integer(c_size_t) :: needed, capacity
+    needed = 0
     status = magpile_sim_get_positions(sim%handle, c_null_ptr, 0_c_size_t, needed)
     if (status /= MAGPILE_OK) return
     allocate(pos(2, needed / 2))
-    status = magpile_sim_get_positions(sim%handle, c_loc(pos), needed, needed)
+    capacity = needed
+    status = magpile_sim_get_positions(sim%handle, c_loc(pos), capacity, needed)
   end function
 
   ! Diameters, allocated to the current particle count.
@@ -431,10 +435,12 @@ contains
     type(magpile_simulation), intent(in) :: sim
     real(c_double), allocatable, target, intent(out) :: d(:)
     integer(c_int32_t) :: status
-    integer(c_size_t) :: needed
+    integer(c_size_t) :: needed, capacity
+    needed = 0
     status = magpile_sim_get_diameters(sim%handle, c_null_ptr, 0_c_size_t, needed)
     if (status /= MAGPILE_OK) return
     allocate(d(needed))
-    status = magpile_sim_get_diameters(sim%handle, c_loc(d), needed, needed)
+    capacity = needed
+    status = magpile_sim_get_diameters(sim%handle, c_loc(d), capacity, needed)
   end function
 end module magpile

@@ -299,6 +299,10 @@ typedef struct magpile_insertion_stats {
      * Steps of waiting, summed over all insertions.
      */
     uint64_t postponed_steps;
+    /**
+     * Fired grains raised above a grain in flight in their column (fired from above it).
+     */
+    uint64_t shifted_insertions;
 } magpile_insertion_stats;
 
 /**

@@ -13,10 +13,14 @@
 //!   the speed of a 16 D free fall).
 //! * **Gentle**: placed at y*, at rest, touching the grain below.
 //!
-//! In both modes, unless the grain that defines y* is at rest (frozen on the bottom, or touching
-//! something and slower than `insertion_rest_speed`), i.e. while it is still in flight or
-//! bouncing, the insertion is postponed to the next step,
-//! so a new grain is never shot at or laid on a moving grain; postponements are counted.
+//! The grain that defines y* is *at rest* when it is frozen on the bottom, or touches something
+//! and is slower than `insertion_rest_speed`. When it is not (still in flight or bouncing):
+//! * fired: the new grain is still placed `clearance` above it, so it is *shifted* up (counted
+//!   in `shifted_insertions`), and keeps the fixed schedule;
+//! * gentle: the insertion is postponed to the next step (counted in `postponed_insertions`
+//!   and `postponed_steps`), since a grain laid on a moving one is not laid at rest.
+//!
+//! Either way a new grain never overlaps a grain at rest or in flight.
 //!
 //! Insertions are due every `insertion_interval` steps on a fixed schedule; a postponed one is
 //! made as soon as possible and does not shift the schedule.
@@ -34,6 +38,9 @@ pub struct InsertionStats {
     pub postponed_insertions: u64,
     /// Steps of waiting, summed over all insertions.
     pub postponed_steps: u64,
+    /// Fired grains placed higher than the resting pile because a grain in flight (or still
+    /// bouncing) was in their column; they are fired from above it.
+    pub shifted_insertions: u64,
 }
 
 /// A drawn grain waiting to be placed.
@@ -65,9 +72,19 @@ pub(crate) fn draw_grain(cfg: &Config, rng: &mut Rng) -> PendingGrain {
     }
 }
 
-/// Where and how fast the pending grain enters, or `None` if it must wait.
-/// Returns (y, vy) in (m, m/s).
-pub(crate) fn placement(cfg: &Config, p: &Particles, g: &PendingGrain) -> Option<(f64, f64)> {
+/// Where and how fast a new grain enters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Placement {
+    /// Centre height (m).
+    pub y: f64,
+    /// Vertical velocity (m/s).
+    pub vy: f64,
+    /// Whether it was raised above a grain in flight (fired mode).
+    pub shifted: bool,
+}
+
+/// Where and how fast the pending grain enters, or `None` if it must wait (gentle mode).
+pub(crate) fn placement(cfg: &Config, p: &Particles, g: &PendingGrain) -> Option<Placement> {
     let r = 0.5 * g.diameter;
     let mut support = r;
     let mut supporter = None;
@@ -84,23 +101,30 @@ pub(crate) fn placement(cfg: &Config, p: &Particles, g: &PendingGrain) -> Option
     }
     // A gap of 1e-9 R keeps rounding from creating an overlap with the supporting grain.
     let support = support + 1e-9 * r;
-    // The grain that would support the new one must be at rest on something: frozen, or
-    // touching something (a grain at the apex of a free flight is slow but not at rest) and
-    // slower than the rest speed. A new grain is never shot at, or laid on, a grain in flight.
-    if let Some(j) = supporter {
+    // Is the grain that defines y* at rest on something: frozen, or touching something (a
+    // grain at the apex of a free flight is slow but not at rest) and slower than the rest
+    // speed?
+    let supporter_resting = supporter.is_none_or(|j| {
         let v2 = p.vx_est[j] * p.vx_est[j] + p.vy_est[j] * p.vy_est[j];
-        let resting = p.is_frozen(j)
-            || (p.normal_sum[j] > 0.0 && v2 <= cfg.insertion_rest_speed * cfg.insertion_rest_speed);
-        if !resting {
-            return None;
-        }
-    }
+        p.is_frozen(j)
+            || (p.normal_sum[j] > 0.0 && v2 <= cfg.insertion_rest_speed * cfg.insertion_rest_speed)
+    });
     match cfg.insertion_mode {
-        InsertionMode::Gentle => Some((support, 0.0)),
+        // Laid at rest on a moving grain it would not be at rest: wait.
+        InsertionMode::Gentle if !supporter_resting => None,
+        InsertionMode::Gentle => Some(Placement {
+            y: support,
+            vy: 0.0,
+            shifted: false,
+        }),
         InsertionMode::Fired => {
             let clearance = cfg.fired_clearance_diameters * cfg.mean_diameter();
             let v2 = cfg.impact_speed * cfg.impact_speed - 2.0 * cfg.gravity * clearance;
-            Some((support + clearance, -v2.max(0.0).sqrt()))
+            Some(Placement {
+                y: support + clearance,
+                vy: -v2.max(0.0).sqrt(),
+                shifted: !supporter_resting,
+            })
         }
     }
 }

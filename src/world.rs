@@ -381,9 +381,10 @@ impl World {
             None => insertion::draw_grain(&self.cfg, &mut self.rng),
         };
         match insertion::placement(&self.cfg, &self.p, &grain) {
-            Some((y, vy)) => {
-                self.push_grain(grain.x, y, 0.0, vy, 0.0, grain.diameter);
+            Some(place) => {
+                self.push_grain(grain.x, place.y, 0.0, place.vy, 0.0, grain.diameter);
                 self.insertion.inserted += 1;
+                self.insertion.shifted_insertions += place.shifted as u64;
                 self.next_insertion_step += self.cfg.insertion_interval;
             }
             None => {

@@ -7,8 +7,9 @@ use std::path::Path;
 fn committed_header_matches_cbindgen_output() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let config = cbindgen::Config::from_file(root.join("cbindgen.toml")).expect("cbindgen.toml");
+    // Only the FFI module is parsed: public Rust items elsewhere are not part of the C API.
     let bindings = cbindgen::Builder::new()
-        .with_crate(root)
+        .with_src(root.join("src/ffi/mod.rs"))
         .with_config(config)
         .generate()
         .expect("cbindgen failed");

@@ -516,8 +516,13 @@ fn insertion_never_overlaps_and_counts_postponements() {
         assert_eq!(s.inserted, count);
         assert!(s.postponed_steps >= s.postponed_insertions);
         if set == magpile::PaperSet::A {
-            // Fired grains bounce (e = 0.86) for several ms: the next one, due 1 ms later, waits.
-            assert!(s.postponed_insertions > 0, "{set:?}: guard never exercised");
+            // Fired grains bounce (e = 0.86) for several ms: the next one, due 1 ms later, is
+            // fired from above the bouncing one.
+            assert!(s.shifted_insertions > 0, "{set:?}: guard never exercised");
+            assert_eq!(
+                s.postponed_insertions, 0,
+                "fired insertions keep the schedule"
+            );
         }
     }
 }

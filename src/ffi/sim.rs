@@ -63,6 +63,8 @@ pub struct magpile_insertion_stats {
     pub postponed_insertions: u64,
     /// Steps of waiting, summed over all insertions.
     pub postponed_steps: u64,
+    /// Fired grains raised above a grain in flight in their column (fired from above it).
+    pub shifted_insertions: u64,
 }
 
 /// `b` of a contact with the left wall.
@@ -229,6 +231,7 @@ fn insertion_stats(w: &World) -> magpile_insertion_stats {
         inserted: s.inserted,
         postponed_insertions: s.postponed_insertions,
         postponed_steps: s.postponed_steps,
+        shifted_insertions: s.shifted_insertions,
     }
 }
 
