@@ -46,6 +46,8 @@ impl Add for Mag {
 }
 impl Sub for Mag {
     type Output = Mag;
+    // the permanent bounds |a − b| by |a| + |b|: the `+` is intended
+    #[allow(clippy::suspicious_arithmetic_impl)]
     fn sub(self, o: Mag) -> Mag {
         Mag(self.0 + o.0)
     }
@@ -132,8 +134,8 @@ impl BigInt {
         let (long, short) = if a.len() >= b.len() { (a, b) } else { (b, a) };
         let mut out = Vec::with_capacity(long.len() + 1);
         let mut carry = 0u64;
-        for k in 0..long.len() {
-            let s = long[k] as u64 + *short.get(k).unwrap_or(&0) as u64 + carry;
+        for (k, &l) in long.iter().enumerate() {
+            let s = l as u64 + *short.get(k).unwrap_or(&0) as u64 + carry;
             out.push(s as u32);
             carry = s >> 32;
         }
@@ -147,8 +149,8 @@ impl BigInt {
     fn sub_mag(a: &[u32], b: &[u32]) -> Vec<u32> {
         let mut out = Vec::with_capacity(a.len());
         let mut borrow = 0i64;
-        for k in 0..a.len() {
-            let mut d = a[k] as i64 - *b.get(k).unwrap_or(&0) as i64 - borrow;
+        for (k, &x) in a.iter().enumerate() {
+            let mut d = x as i64 - *b.get(k).unwrap_or(&0) as i64 - borrow;
             if d < 0 {
                 d += 1 << 32;
                 borrow = 1;
