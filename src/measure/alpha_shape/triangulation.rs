@@ -137,9 +137,7 @@ impl RegularTriangulation {
             }
             last = rt.insert(p, last, &mut builder);
         }
-        rt.tris.retain(|t| t.v[0] != DEAD);
-        // compaction invalidated neighbour indices: rebuild them from the vertex triples
-        rt.relink();
+        rt.compact();
         rt
     }
 
@@ -195,6 +193,22 @@ impl RegularTriangulation {
             });
         }
         self.relink();
+    }
+
+    /// Drops the free slots and renumbers the neighbour indices.
+    fn compact(&mut self) {
+        let mut map = vec![DEAD; self.tris.len()];
+        let mut k = 0u32;
+        for (t, tri) in self.tris.iter().enumerate() {
+            if tri.v[0] != DEAD {
+                map[t] = k;
+                k += 1;
+            }
+        }
+        self.tris.retain(|t| t.v[0] != DEAD);
+        for tri in &mut self.tris {
+            tri.n = tri.n.map(|x| map[x as usize]);
+        }
     }
 
     /// Recomputes every neighbour index from the vertex triples.
