@@ -72,8 +72,11 @@
 //! # Cost
 //!
 //! Expected `O(n log n)`: Hilbert-order insertion, visibility walk from the last triangle,
-//! Bowyer–Watson cavities.  A 1000-disk pile takes well under a millisecond in release mode
-//! (`cargo test --release --lib alpha_shape_timing -- --ignored --nocapture`).
+//! Bowyer–Watson cavities.  Measured on the development machine (release mode, one thread):
+//! about 0.67 ms for a 1000-disk pile, of which 0.43 ms is the triangulation; a 1024-disk
+//! square lattice, where every in-circle test is a tie and goes to the exact (allocating
+//! big-integer) path, takes about 6.6 ms.  Run
+//! `cargo test --release --lib alpha_shape_timing -- --ignored --nocapture --test-threads 1`.
 
 mod predicates;
 mod triangulation;
