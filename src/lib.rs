@@ -23,6 +23,7 @@ mod integrator;
 pub mod interactions;
 pub mod measure;
 mod neighbors;
+pub mod observe;
 mod particles;
 pub mod rng;
 pub mod world;

@@ -205,3 +205,46 @@ fn fortran_short_pile() {
         "{out}"
     );
 }
+
+#[test]
+fn c_example_builds_and_runs() {
+    let exe = build_c(
+        "example_pile_c",
+        &["examples/pile.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror"],
+    );
+    // 60 insertions: the pile starts; the example must run and report.
+    let out = run_checked(
+        {
+            let mut c = Command::new(&exe);
+            c.args(["6", "60"]);
+            c
+        },
+        "examples/pile.c",
+    );
+    assert!(out.contains("particles"), "{out}");
+}
+
+#[test]
+fn fortran_example_builds_and_runs() {
+    let fc = std::env::var("FC").unwrap_or_else(|_| "gfortran".into());
+    let dir = out_dir().join("fortran_example");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join("example_pile_f90");
+    let mut cmd = Command::new(&fc);
+    cmd.current_dir(&dir)
+        .args(["-std=f2008", "-Wall", "-Werror", "-O2", "-J"])
+        .arg(&dir)
+        .arg(root().join("include/magpile.f90"))
+        .arg(root().join("examples/pile.f90"))
+        .arg(static_lib())
+        .args(NATIVE_LIBS)
+        .arg("-o")
+        .arg(&exe);
+    run_checked(cmd, "compiling examples/pile.f90");
+    let mut run_cmd = Command::new(&exe);
+    run_cmd.arg("60");
+    let out = run_checked(run_cmd, "examples/pile.f90");
+    assert!(out.contains("highest grain"), "{out}");
+}

@@ -1,1 +1,924 @@
-fn main() {}
+//! `magpile`: the command-line program.
+//!
+//! * `magpile` (no arguments) — the quick default: the paper's set (a) at f = 6, at the paper's
+//!   insertion rate, for about a minute; prints particles, outflow, angle of repose, roughness.
+//! * `magpile run [options]` — one simulation with the paper's defaults (12000 insertions),
+//!   every model parameter settable, results in `--out DIR`.
+//! * `magpile surface [--alpha A] [--mode general|regularized] FILE` — the surface analysis
+//!   of a snapshot from any code ("x y r" per line), as JSON.
+//!
+//! Std only: arguments and JSON are handled by hand so the library keeps its dependencies.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use magpile::measure::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
+use magpile::measure::statistics::average_avalanche_flow;
+use magpile::measure::surface::{
+    measure_surface, PileGeometry, SurfaceInput, SurfaceMeasurement, SurfaceOptions,
+};
+use magpile::measure::Disk;
+use magpile::observe::{ObserverOptions, PileObserver, Snapshot};
+use magpile::{BottomMode, Config, InsertionMode, PaperSet, World};
+
+const USAGE: &str = "\
+magpile — 2-D DEM of piles of magnetized grains (Fazekas, Kertész, Wolf, PRE 71, 061303, 2005)
+
+USAGE
+  magpile                         quick default: set (a), f = 6, 1000 insertions (~1-2 min)
+  magpile run [OPTIONS]           one simulation (paper defaults: set a, f 0, 12000 insertions)
+  magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] FILE
+                                  surface analysis of a snapshot file, JSON on stdout
+  magpile help                    this text
+
+RUN OPTIONS
+  --f F               interparticle force ratio f (dimensionless, >= 0)         [0]
+  --set a|b|c         paper set: a fired, b gentle, c fired + 4 % side walls    [a]
+  --insertions N      grains to insert, one every --interval steps             [12000]
+  --interval N        steps between insertions                                  [3000]
+  --seed S            random seed                                               [1]
+  --out DIR           write summary.json, config.txt, counts.csv, surface.csv,
+                      outflow.csv, avalanches.csv and final.txt into DIR
+  --sample-interval N steps between surface samples                             [500]
+  --extra-steps N     steps to run after the last insertion                     [0]
+  --param NAME=VALUE  set any model parameter of magpile::Config by name (SI units), e.g.
+                      --param time_step=2.5e-6 --param friction_wall=0.5
+                      (names: see `magpile run --list-params`)
+  --list-params       print every parameter with its default and exit
+  --quiet             no progress output
+
+Exit codes: 0 success, 1 simulation error, 2 bad usage or malformed input.
+";
+
+fn main() -> ExitCode {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let result = match args.first().map(String::as_str) {
+        None => quick_default(),
+        Some("run") => run(&args[1..]),
+        Some("surface") => surface(&args[1..]),
+        Some("help" | "--help" | "-h") => {
+            print!("{USAGE}");
+            Ok(())
+        }
+        Some("--version" | "-V") => {
+            println!("magpile {}", env!("CARGO_PKG_VERSION"));
+            Ok(())
+        }
+        Some(other) => Err(Failure::Usage(format!("unknown command `{other}`"))),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(Failure::Usage(m)) => {
+            eprintln!("magpile: {m}\n(run `magpile help` for usage)");
+            ExitCode::from(2)
+        }
+        Err(Failure::Input(m)) => {
+            eprintln!("magpile: {m}");
+            ExitCode::from(2)
+        }
+        Err(Failure::Run(m)) => {
+            eprintln!("magpile: {m}");
+            ExitCode::from(1)
+        }
+    }
+}
+
+enum Failure {
+    Usage(String),
+    Input(String),
+    Run(String),
+}
+
+impl From<magpile::Error> for Failure {
+    fn from(e: magpile::Error) -> Self {
+        Failure::Run(e.to_string())
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// run
+
+struct RunOptions {
+    cfg: Config,
+    set: char,
+    out: Option<PathBuf>,
+    sample_interval: u64,
+    extra_steps: u64,
+    quiet: bool,
+}
+
+fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
+    let mut f = 0.0;
+    let mut set = 'a';
+    let mut params: Vec<(String, String)> = Vec::new();
+    let mut insertions = None;
+    let mut interval = None;
+    let mut seed = None;
+    let mut out = None;
+    let mut sample_interval = 500;
+    let mut extra_steps = 0;
+    let mut quiet = false;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
+        };
+        match a.as_str() {
+            "--f" => f = parse_num("--f", &value("--f")?)?,
+            "--set" => {
+                set = match value("--set")?.as_str() {
+                    "a" | "A" => 'a',
+                    "b" | "B" => 'b',
+                    "c" | "C" => 'c',
+                    s => {
+                        return Err(Failure::Usage(format!(
+                            "--set must be a, b or c, got `{s}`"
+                        )))
+                    }
+                }
+            }
+            "--insertions" => {
+                insertions = Some(parse_num("--insertions", &value("--insertions")?)?)
+            }
+            "--interval" => interval = Some(parse_num("--interval", &value("--interval")?)?),
+            "--seed" => seed = Some(parse_num("--seed", &value("--seed")?)?),
+            "--out" => out = Some(PathBuf::from(value("--out")?)),
+            "--sample-interval" => {
+                sample_interval = parse_num("--sample-interval", &value("--sample-interval")?)?
+            }
+            "--extra-steps" => extra_steps = parse_num("--extra-steps", &value("--extra-steps")?)?,
+            "--param" => {
+                let p = value("--param")?;
+                let (k, v) = p.split_once('=').ok_or_else(|| {
+                    Failure::Usage(format!("--param wants NAME=VALUE, got `{p}`"))
+                })?;
+                params.push((k.trim().to_string(), v.trim().to_string()));
+            }
+            "--list-params" => {
+                for (k, v) in config_fields(&Config::default()) {
+                    println!("{k} = {v}");
+                }
+                return Ok(None);
+            }
+            "--quiet" => quiet = true,
+            "--help" | "-h" => {
+                print!("{USAGE}");
+                return Ok(None);
+            }
+            other => return Err(Failure::Usage(format!("unknown option `{other}`"))),
+        }
+    }
+    let paper_set = match set {
+        'a' => PaperSet::A,
+        'b' => PaperSet::B,
+        _ => PaperSet::C,
+    };
+    let mut cfg = Config::paper(paper_set, f);
+    if let Some(n) = insertions {
+        cfg.insertion_count = n;
+    }
+    if let Some(n) = interval {
+        cfg.insertion_interval = n;
+    }
+    if let Some(s) = seed {
+        cfg.seed = s;
+    }
+    for (k, v) in &params {
+        set_param(&mut cfg, k, v)?;
+    }
+    cfg.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    Ok(Some(RunOptions {
+        cfg,
+        set,
+        out,
+        sample_interval,
+        extra_steps,
+        quiet,
+    }))
+}
+
+fn parse_num<T: std::str::FromStr>(name: &str, s: &str) -> Result<T, Failure> {
+    s.parse()
+        .map_err(|_| Failure::Usage(format!("{name}: `{s}` is not a valid number")))
+}
+
+/// Every `Config` field by name with its value, in declaration order.
+fn config_fields(c: &Config) -> Vec<(&'static str, String)> {
+    let b = |v: bool| v.to_string();
+    vec![
+        ("seed", c.seed.to_string()),
+        ("time_step", c.time_step.to_string()),
+        ("gravity", c.gravity.to_string()),
+        ("density", c.density.to_string()),
+        ("diameter_min", c.diameter_min.to_string()),
+        ("diameter_max", c.diameter_max.to_string()),
+        ("diameter_draws", c.diameter_draws.to_string()),
+        ("youngs_modulus", c.youngs_modulus.to_string()),
+        ("poisson_ratio", c.poisson_ratio.to_string()),
+        ("wall_youngs_modulus", c.wall_youngs_modulus.to_string()),
+        ("wall_poisson_ratio", c.wall_poisson_ratio.to_string()),
+        (
+            "damping_constant",
+            c.damping_constant
+                .map_or("calibrated".into(), |a| a.to_string()),
+        ),
+        ("restitution", c.restitution.to_string()),
+        ("restitution_speed", c.restitution_speed.to_string()),
+        ("friction_particle", c.friction_particle.to_string()),
+        ("friction_wall", c.friction_wall.to_string()),
+        ("tangential_viscosity", c.tangential_viscosity.to_string()),
+        ("force_ratio", c.force_ratio.to_string()),
+        ("force_ratio_gravity", c.force_ratio_gravity.to_string()),
+        (
+            "magnetic_cutoff_diameters",
+            c.magnetic_cutoff_diameters.to_string(),
+        ),
+        ("left_wall", b(c.left_wall)),
+        (
+            "bottom",
+            match c.bottom {
+                BottomMode::None => "none",
+                BottomMode::Sticky => "sticky",
+                BottomMode::Elastic => "elastic",
+            }
+            .into(),
+        ),
+        (
+            "bottom_length_diameters",
+            c.bottom_length_diameters.to_string(),
+        ),
+        ("removal", b(c.removal)),
+        ("insertion_count", c.insertion_count.to_string()),
+        ("insertion_interval", c.insertion_interval.to_string()),
+        (
+            "insertion_mode",
+            match c.insertion_mode {
+                InsertionMode::Fired => "fired",
+                InsertionMode::Gentle => "gentle",
+            }
+            .into(),
+        ),
+        ("impact_speed", c.impact_speed.to_string()),
+        (
+            "fired_clearance_diameters",
+            c.fired_clearance_diameters.to_string(),
+        ),
+        (
+            "insertion_wall_gap_diameters",
+            c.insertion_wall_gap_diameters.to_string(),
+        ),
+        ("insertion_rest_speed", c.insertion_rest_speed.to_string()),
+        ("side_wall_fraction", c.side_wall_fraction.to_string()),
+        ("max_speed", c.max_speed.to_string()),
+    ]
+}
+
+fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
+    let num = |v: &str| parse_num::<f64>(name, v);
+    let int = |v: &str| parse_num::<u64>(name, v);
+    let flag = |v: &str| match v {
+        "true" | "1" | "yes" | "on" => Ok(true),
+        "false" | "0" | "no" | "off" => Ok(false),
+        _ => Err(Failure::Usage(format!("{name}: `{v}` is not true/false"))),
+    };
+    match name {
+        "seed" => c.seed = int(v)?,
+        "time_step" => c.time_step = num(v)?,
+        "gravity" => c.gravity = num(v)?,
+        "density" => c.density = num(v)?,
+        "diameter_min" => c.diameter_min = num(v)?,
+        "diameter_max" => c.diameter_max = num(v)?,
+        "diameter_draws" => c.diameter_draws = parse_num(name, v)?,
+        "youngs_modulus" => c.youngs_modulus = num(v)?,
+        "poisson_ratio" => c.poisson_ratio = num(v)?,
+        "wall_youngs_modulus" => c.wall_youngs_modulus = num(v)?,
+        "wall_poisson_ratio" => c.wall_poisson_ratio = num(v)?,
+        "damping_constant" => {
+            c.damping_constant = if v == "calibrated" {
+                None
+            } else {
+                Some(num(v)?)
+            }
+        }
+        "restitution" => c.restitution = num(v)?,
+        "restitution_speed" => c.restitution_speed = num(v)?,
+        "friction_particle" => c.friction_particle = num(v)?,
+        "friction_wall" => c.friction_wall = num(v)?,
+        "tangential_viscosity" => c.tangential_viscosity = num(v)?,
+        "force_ratio" => c.force_ratio = num(v)?,
+        "force_ratio_gravity" => c.force_ratio_gravity = num(v)?,
+        "magnetic_cutoff_diameters" => c.magnetic_cutoff_diameters = num(v)?,
+        "left_wall" => c.left_wall = flag(v)?,
+        "bottom" => {
+            c.bottom = match v {
+                "none" => BottomMode::None,
+                "sticky" => BottomMode::Sticky,
+                "elastic" => BottomMode::Elastic,
+                _ => {
+                    return Err(Failure::Usage(format!(
+                        "bottom: none|sticky|elastic, got `{v}`"
+                    )))
+                }
+            }
+        }
+        "bottom_length_diameters" => c.bottom_length_diameters = num(v)?,
+        "removal" => c.removal = flag(v)?,
+        "insertion_count" => c.insertion_count = int(v)?,
+        "insertion_interval" => c.insertion_interval = int(v)?,
+        "insertion_mode" => {
+            c.insertion_mode = match v {
+                "fired" => InsertionMode::Fired,
+                "gentle" => InsertionMode::Gentle,
+                _ => {
+                    return Err(Failure::Usage(format!(
+                        "insertion_mode: fired|gentle, got `{v}`"
+                    )))
+                }
+            }
+        }
+        "impact_speed" => c.impact_speed = num(v)?,
+        "fired_clearance_diameters" => c.fired_clearance_diameters = num(v)?,
+        "insertion_wall_gap_diameters" => c.insertion_wall_gap_diameters = num(v)?,
+        "insertion_rest_speed" => c.insertion_rest_speed = num(v)?,
+        "side_wall_fraction" => c.side_wall_fraction = num(v)?,
+        "max_speed" => c.max_speed = num(v)?,
+        _ => {
+            return Err(Failure::Usage(format!(
+                "unknown parameter `{name}` (see `magpile run --list-params`)"
+            )))
+        }
+    }
+    Ok(())
+}
+
+fn quick_default() -> Result<(), Failure> {
+    println!("magpile {}: quick default run — the paper's set (a), f = 6, one grain every 3000 steps of 5 µs,", env!("CARGO_PKG_VERSION"));
+    println!("1000 insertions (the paper: 12000; `magpile run --help` for full runs).\n");
+    let args: Vec<String> = ["--f", "6", "--set", "a", "--insertions", "1000"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    run(&args)
+}
+
+fn run(args: &[String]) -> Result<(), Failure> {
+    let Some(opts) = parse_run(args)? else {
+        return Ok(());
+    };
+    let cfg = opts.cfg.clone();
+    let total_steps = cfg.insertion_count * cfg.insertion_interval + opts.extra_steps;
+    let mut world = World::new(cfg.clone())?;
+    let observer_options = ObserverOptions {
+        sample_interval: opts.sample_interval,
+        ..ObserverOptions::default()
+    };
+    let mut observer = PileObserver::new(observer_options, cfg.time_step, opts.out.is_some())?;
+    if let Some(dir) = &opts.out {
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
+    }
+    let started = Instant::now();
+    let terminal = std::io::stderr().is_terminal();
+    let chunk = (cfg.insertion_interval * 50).max(opts.sample_interval);
+    let mut particle_steps = 0f64;
+    let mut last_line = Instant::now();
+    while world.step_count() < total_steps {
+        let n = chunk.min(total_steps - world.step_count());
+        let before = world.particle_count() as f64;
+        observer.advance(&mut world, n)?;
+        particle_steps += n as f64 * 0.5 * (before + world.particle_count() as f64);
+        if !opts.quiet
+            && (terminal
+                || last_line.elapsed().as_secs_f64() > 5.0
+                || world.step_count() == total_steps)
+        {
+            last_line = Instant::now();
+            progress(&world, &observer, total_steps, started, terminal);
+        }
+    }
+    if terminal && !opts.quiet {
+        eprintln!();
+    }
+    let wall = started.elapsed().as_secs_f64();
+    observer.analysis_mut().finish();
+    let summary = Summary::new(&opts, &world, &observer, wall, particle_steps);
+    summary.print();
+    if let Some(dir) = &opts.out {
+        write_outputs(dir, &opts, &world, &observer, &summary)?;
+        println!("results in {}", dir.display());
+    }
+    Ok(())
+}
+
+fn progress(world: &World, obs: &PileObserver, total: u64, started: Instant, terminal: bool) {
+    let done = world.step_count() as f64 / total as f64;
+    let elapsed = started.elapsed().as_secs_f64();
+    let rate = world.step_count() as f64 / elapsed.max(1e-9);
+    let eta = (total - world.step_count()) as f64 / rate.max(1e-9);
+    let angle = obs
+        .last_surface()
+        .map_or("  -  ".to_string(), |m| format!("{:5.1}", m.angle_deg));
+    let line = format!(
+        "{:5.1}%  inserted {:6}  in system {:5}  left {:6}  t = {:7.2} s  angle {angle}°  {:7.0} steps/s  ETA {:5.0} s",
+        100.0 * done,
+        world.insertion_stats().inserted,
+        world.particle_count(),
+        world.outflow_total(),
+        world.time(),
+        rate,
+        eta
+    );
+    if terminal {
+        let width = 30;
+        let filled = (done * width as f64) as usize;
+        eprint!(
+            "\r[{}{}] {line}",
+            "#".repeat(filled),
+            " ".repeat(width - filled)
+        );
+        let _ = std::io::stderr().flush();
+    } else {
+        eprintln!("{line}");
+    }
+}
+
+/// Mean ± standard error, NaN when not available.
+#[derive(Clone, Copy)]
+struct Estimate {
+    value: f64,
+    error: f64,
+}
+
+struct Summary {
+    fields: Vec<(String, Json)>,
+    angle: Estimate,
+    roughness: Estimate,
+    particles_mean: f64,
+    flow: Estimate,
+    avalanche_count: usize,
+    steady_start_step: Option<u64>,
+    steady_reached: bool,
+    drift_z: f64,
+    last: Option<(f64, f64)>,
+    ns_per_particle_step: f64,
+}
+
+#[derive(Clone)]
+enum Json {
+    Num(f64),
+    Int(u64),
+    Str(String),
+    Bool(bool),
+    Null,
+}
+
+impl Json {
+    fn render(&self) -> String {
+        match self {
+            Json::Num(v) if v.is_finite() => format!("{v}"),
+            Json::Num(_) | Json::Null => "null".into(),
+            Json::Int(v) => v.to_string(),
+            Json::Str(s) => json_string(s),
+            Json::Bool(b) => b.to_string(),
+        }
+    }
+}
+
+fn json_string(s: &str) -> String {
+    let mut out = String::from("\"");
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            '\n' => out.push_str("\\n"),
+            c if (c as u32) < 0x20 => {
+                let _ = write!(out, "\\u{:04x}", c as u32);
+            }
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+impl Summary {
+    fn new(
+        opts: &RunOptions,
+        world: &World,
+        obs: &PileObserver,
+        wall: f64,
+        particle_steps: f64,
+    ) -> Summary {
+        let nan = Estimate {
+            value: f64::NAN,
+            error: f64::NAN,
+        };
+        let analysis = obs.analysis();
+        let steady = analysis.steady_state().ok();
+        // The count must have stopped drifting (see magpile::measure::steady_state).
+        let reached = steady
+            .as_ref()
+            .is_some_and(|s| s.drift_z.is_finite() && s.drift_z.abs() <= 3.0);
+        let drift_z = steady.as_ref().map_or(f64::NAN, |s| s.drift_z);
+        let last = obs.last_surface();
+        let (angle, roughness) = match analysis.surface_averages() {
+            Ok(a) => (
+                Estimate {
+                    value: a.angle_deg.mean,
+                    error: a.angle_deg.std_error,
+                },
+                Estimate {
+                    value: a.roughness_d.mean,
+                    error: a.roughness_d.std_error,
+                },
+            ),
+            Err(_) => (nan, nan),
+        };
+        let particles_mean = steady.as_ref().map_or(f64::NAN, |s| s.level);
+        let avalanches = analysis.steady_avalanches().unwrap_or_default();
+        let flow = average_avalanche_flow(&avalanches, 2, u64::MAX)
+            .map(|f| Estimate {
+                value: f.flow_per_s,
+                error: f.flow_std_error_per_s,
+            })
+            .unwrap_or(nan);
+        let ns = wall * 1e9 / particle_steps.max(1.0);
+        let cfg = world.config();
+        let ins = world.insertion_stats();
+        let fields = vec![
+            ("f".into(), Json::Num(cfg.force_ratio)),
+            ("set".into(), Json::Str(opts.set.to_string())),
+            ("seed".into(), Json::Int(cfg.seed)),
+            ("insertions".into(), Json::Int(cfg.insertion_count)),
+            ("steps".into(), Json::Int(world.step_count())),
+            ("simulated_seconds".into(), Json::Num(world.time())),
+            ("wall_seconds".into(), Json::Num(wall)),
+            ("ns_per_particle_step".into(), Json::Num(ns)),
+            (
+                "particles_final".into(),
+                Json::Int(world.particle_count() as u64),
+            ),
+            ("particles_mean".into(), Json::Num(particles_mean)),
+            ("steady_state_reached".into(), Json::Bool(reached)),
+            ("steady_state_drift_z".into(), Json::Num(drift_z)),
+            (
+                "steady_state_start_step".into(),
+                steady
+                    .as_ref()
+                    .map_or(Json::Null, |s| Json::Int(s.start_step)),
+            ),
+            ("outflow_total".into(), Json::Int(world.outflow_total())),
+            ("angle_of_repose_deg".into(), Json::Num(angle.value)),
+            ("angle_of_repose_err_deg".into(), Json::Num(angle.error)),
+            ("roughness_d".into(), Json::Num(roughness.value)),
+            ("roughness_err_d".into(), Json::Num(roughness.error)),
+            (
+                "angle_of_repose_last_deg".into(),
+                Json::Num(last.map_or(f64::NAN, |m| m.angle_deg)),
+            ),
+            (
+                "roughness_last_d".into(),
+                Json::Num(last.map_or(f64::NAN, |m| m.roughness_d)),
+            ),
+            ("avalanche_count".into(), Json::Int(avalanches.len() as u64)),
+            ("avalanche_flow_per_s".into(), Json::Num(flow.value)),
+            ("avalanche_flow_err_per_s".into(), Json::Num(flow.error)),
+            ("inserted".into(), Json::Int(ins.inserted)),
+            (
+                "postponed_insertions".into(),
+                Json::Int(ins.postponed_insertions),
+            ),
+            (
+                "shifted_insertions".into(),
+                Json::Int(ins.shifted_insertions),
+            ),
+            (
+                "surface_samples_without_surface".into(),
+                Json::Int(obs.surface_failures()),
+            ),
+            (
+                "damping_constant_s".into(),
+                Json::Num(world.damping_constant()),
+            ),
+            (
+                "magpile_version".into(),
+                Json::Str(env!("CARGO_PKG_VERSION").into()),
+            ),
+        ];
+        Summary {
+            fields,
+            angle,
+            roughness,
+            particles_mean,
+            flow,
+            avalanche_count: avalanches.len(),
+            steady_start_step: steady.map(|s| s.start_step),
+            steady_reached: reached,
+            drift_z,
+            last: last.map(|m| (m.angle_deg, m.roughness_d)),
+            ns_per_particle_step: ns,
+        }
+    }
+
+    fn json(&self) -> String {
+        let mut s = String::from("{\n");
+        for (i, (k, v)) in self.fields.iter().enumerate() {
+            let comma = if i + 1 < self.fields.len() { "," } else { "" };
+            let _ = writeln!(s, "  {}: {}{comma}", json_string(k), v.render());
+        }
+        s.push_str("}\n");
+        s
+    }
+
+    fn print(&self) {
+        let get = |k: &str| {
+            self.fields
+                .iter()
+                .find(|(n, _)| n == k)
+                .map(|(_, v)| v.render())
+                .unwrap_or_default()
+        };
+        println!(
+            "steps {}  simulated {:.2} s  wall {:.1} s  ({:.0} ns per particle-step)",
+            get("steps"),
+            get("simulated_seconds").parse::<f64>().unwrap_or(0.0),
+            get("wall_seconds").parse::<f64>().unwrap_or(0.0),
+            self.ns_per_particle_step
+        );
+        println!(
+            "inserted {}  in system {}  left (outflow) {}",
+            get("inserted"),
+            get("particles_final"),
+            get("outflow_total")
+        );
+        if let Some((angle, rough)) = self.last {
+            println!(
+                "angle of repose  {angle:.2} deg now (last surface sample), roughness {rough:.3} D"
+            );
+        }
+        match self.steady_start_step {
+            Some(s) if self.steady_reached => println!(
+                "steady state from step {s}: {:.1} particles on average",
+                self.particles_mean
+            ),
+            Some(s) => println!(
+                "steady state NOT reached: the particle count still drifts (z = {:.1}); \
+                 the averages below are over steps >= {s} and biased — run longer",
+                self.drift_z
+            ),
+            None => println!("steady state: not enough samples"),
+        }
+        if self.angle.value.is_finite() {
+            println!(
+                "angle of repose  {:.2} ± {:.2} deg (time average)",
+                self.angle.value, self.angle.error
+            );
+            println!(
+                "roughness        {:.3} ± {:.3} D (time average)",
+                self.roughness.value, self.roughness.error
+            );
+        } else {
+            println!("angle of repose  no time average (no surface samples in the steady part)");
+        }
+        println!(
+            "avalanches       {} in the steady state, flow {:.0} ± {:.0} particles/s",
+            self.avalanche_count, self.flow.value, self.flow.error
+        );
+    }
+}
+
+fn write_file(path: PathBuf, content: &str) -> Result<(), Failure> {
+    // Write then rename, so a reader never sees a half-written file.
+    let tmp = path.with_extension("tmp");
+    std::fs::write(&tmp, content)
+        .and_then(|_| std::fs::rename(&tmp, &path))
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
+}
+
+fn write_outputs(
+    dir: &std::path::Path,
+    opts: &RunOptions,
+    world: &World,
+    obs: &PileObserver,
+    summary: &Summary,
+) -> Result<(), Failure> {
+    write_file(dir.join("summary.json"), &summary.json())?;
+    let mut cfg = format!(
+        "# magpile {} configuration (set {}); rerun with --param NAME=VALUE\n",
+        env!("CARGO_PKG_VERSION"),
+        opts.set
+    );
+    for (k, v) in config_fields(world.config()) {
+        let _ = writeln!(cfg, "{k} = {v}");
+    }
+    write_file(dir.join("config.txt"), &cfg)?;
+    let mut counts = String::from("step,particles\n");
+    for (s, n) in obs.analysis().counts() {
+        let _ = writeln!(counts, "{s},{n}");
+    }
+    write_file(dir.join("counts.csv"), &counts)?;
+    let mut out = String::from("particle_id,step\n");
+    for e in obs.outflow_events() {
+        let _ = writeln!(out, "{},{}", e.particle_id, e.step);
+    }
+    write_file(dir.join("outflow.csv"), &out)?;
+    let mut av = String::from("start_step,end_step,size,duration_steps,duration_s\n");
+    for a in obs.analysis().avalanches() {
+        let _ = writeln!(
+            av,
+            "{},{},{},{},{}",
+            a.start_step, a.end_step, a.size, a.duration_steps, a.duration_s
+        );
+    }
+    write_file(dir.join("avalanches.csv"), &av)?;
+    let snap = Snapshot::of(world);
+    let mut fin = String::from("# x y r frozen id (m, m, m, 0/1, id): final snapshot\n");
+    for (i, d) in snap.disks.iter().enumerate() {
+        let _ = writeln!(
+            fin,
+            "{:e} {:e} {:e} {} {}",
+            d.x, d.y, d.radius, snap.frozen[i] as u8, snap.ids[i]
+        );
+    }
+    write_file(dir.join("final.txt"), &fin)?;
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// surface
+
+/// A snapshot file: one disk per line, `x y r [frozen]` (m, m, m, 0/1), whitespace or
+/// comma separated; `#` starts a comment.
+fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> {
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| Failure::Input(format!("cannot read {path}: {e}")))?;
+    let mut disks = Vec::new();
+    let mut frozen = Vec::new();
+    let mut has_frozen = None;
+    for (lineno, line) in text.lines().enumerate() {
+        let line = line.split('#').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let cols: Vec<&str> = line
+            .split(|c: char| c.is_whitespace() || c == ',')
+            .filter(|s| !s.is_empty())
+            .collect();
+        let bad = |why: String| Failure::Input(format!("{path}:{}: {why}: `{line}`", lineno + 1));
+        if cols.len() != 3 && cols.len() != 4 {
+            return Err(bad(format!(
+                "expected 3 or 4 columns (x y r [frozen]), found {}",
+                cols.len()
+            )));
+        }
+        let mut v = [0.0; 3];
+        for k in 0..3 {
+            v[k] = cols[k]
+                .parse::<f64>()
+                .map_err(|_| bad(format!("column {} is not a number", k + 1)))?;
+            if !v[k].is_finite() {
+                return Err(bad(format!("column {} is not finite", k + 1)));
+            }
+        }
+        if v[2] <= 0.0 {
+            return Err(bad("radius must be > 0".into()));
+        }
+        let four = cols.len() == 4;
+        if *has_frozen.get_or_insert(four) != four {
+            return Err(bad("every line must have the same number of columns".into()));
+        }
+        if four {
+            frozen.push(match cols[3] {
+                "0" => false,
+                "1" => true,
+                _ => return Err(bad("frozen flag must be 0 or 1".into())),
+            });
+        }
+        disks.push(Disk {
+            x: v[0],
+            y: v[1],
+            radius: v[2],
+        });
+    }
+    if disks.is_empty() {
+        return Err(Failure::Input(format!("{path}: no disks")));
+    }
+    Ok((disks, has_frozen.unwrap_or(false).then_some(frozen)))
+}
+
+fn surface(args: &[String]) -> Result<(), Failure> {
+    let mut alpha = None;
+    let mut mode = AlphaMode::General;
+    let mut bottom_length = None;
+    let mut file = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
+        };
+        match a.as_str() {
+            "--alpha" => {
+                let v: f64 = parse_num("--alpha", &value("--alpha")?)?;
+                if v.is_nan() || v < 0.0 {
+                    return Err(Failure::Usage(format!(
+                        "--alpha must be >= 0 (m²), got {v}"
+                    )));
+                }
+                alpha = Some(v)
+            }
+            "--mode" => {
+                mode = match value("--mode")?.as_str() {
+                    "general" => AlphaMode::General,
+                    "regularized" => AlphaMode::Regularized,
+                    m => {
+                        return Err(Failure::Usage(format!(
+                            "--mode must be general or regularized, got `{m}`"
+                        )))
+                    }
+                }
+            }
+            "--bottom-length" => {
+                bottom_length = Some(parse_num::<f64>(
+                    "--bottom-length",
+                    &value("--bottom-length")?,
+                )?)
+            }
+            "--help" | "-h" => {
+                print!("{USAGE}");
+                return Ok(());
+            }
+            f if !f.starts_with("--") && file.is_none() => file = Some(f.to_string()),
+            other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
+        }
+    }
+    let file = file.ok_or_else(|| Failure::Usage("surface needs a FILE".into()))?;
+    let (disks, frozen) = read_snapshot(&file)?;
+    let alpha = alpha.unwrap_or_else(|| default_alpha(&disks));
+    let shape =
+        AlphaShape::new(&disks, alpha, mode).map_err(|e| Failure::Input(format!("{file}: {e}")))?;
+    let boundary = shape.boundary_vertices();
+    let mean_d = magpile::measure::surface::mean_diameter(&disks);
+    let geometry = PileGeometry {
+        left_wall_x: 0.0,
+        bottom_y: 0.0,
+        bottom_length: bottom_length.unwrap_or(51.25 * mean_d),
+    };
+    let input = SurfaceInput {
+        disks: &disks,
+        frozen: frozen.as_deref(),
+        in_flight: None,
+        geometry,
+    };
+    let measured: Result<SurfaceMeasurement, _> =
+        measure_surface(&input, &boundary, &SurfaceOptions::default());
+    let list = |v: &[usize]| {
+        v.iter()
+            .map(|i| i.to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut o = BTreeMap::new();
+    o.insert("alpha_m2", Json::Num(alpha).render());
+    o.insert(
+        "mode",
+        json_string(if mode == AlphaMode::General {
+            "general"
+        } else {
+            "regularized"
+        }),
+    );
+    o.insert("boundary", format!("[{}]", list(&boundary)));
+    o.insert("mean_diameter_m", Json::Num(mean_d).render());
+    o.insert(
+        "bottom_length_m",
+        Json::Num(geometry.bottom_length).render(),
+    );
+    match &measured {
+        Ok(m) => {
+            o.insert("surface", format!("[{}]", list(&m.surface)));
+            o.insert("angle_deg", Json::Num(m.angle_deg).render());
+            o.insert("roughness_d", Json::Num(m.roughness_d).render());
+            o.insert("error", "null".into());
+        }
+        Err(e) => {
+            o.insert("surface", "[]".into());
+            o.insert("angle_deg", "null".into());
+            o.insert("roughness_d", "null".into());
+            o.insert("error", json_string(&e.to_string()));
+        }
+    }
+    let body: Vec<String> = o
+        .iter()
+        .map(|(k, v)| format!("  {}: {v}", json_string(k)))
+        .collect();
+    println!("{{\n{}\n}}", body.join(",\n"));
+    Ok(())
+}

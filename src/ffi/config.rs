@@ -156,7 +156,7 @@ impl magpile_config {
         }
     }
 
-    pub(crate) fn to_config(&self) -> Result<Config, FfiError> {
+    pub(crate) fn to_config(self) -> Result<Config, FfiError> {
         let expected = std::mem::size_of::<magpile_config>() as u64;
         if self.struct_size != expected {
             return Err(FfiError::Invalid(format!(

@@ -331,21 +331,25 @@ pub fn measure_surface(
     measure_surface_line(input.disks, &surface, options.min_points)
 }
 
-// Convenience over the weighted alpha shape, to be enabled when `alpha_shape.rs` lands with
-// the agreed API (`AlphaShape::new(&[Disk], alpha, AlphaMode::General)`,
-// `boundary_vertices() -> Vec<usize>`, `default_alpha(&[Disk])` = mean diameter²):
-//
-// /// The paper's measurement: boundary vertices of the weighted alpha shape with α = D²,
-// /// then [`measure_surface`].
-// pub fn measure_surface_alpha(
-//     input: &SurfaceInput<'_>,
-//     options: &SurfaceOptions,
-// ) -> Result<SurfaceMeasurement, SurfaceError> {
-//     use super::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
-//     let shape = AlphaShape::new(input.disks, default_alpha(input.disks), AlphaMode::General)
-//         .map_err(|e| SurfaceError::InvalidInput(format!("alpha shape: {e}")))?;
-//     measure_surface(input, &shape.boundary_vertices(), options)
-// }
+/// The paper's measurement on one snapshot: boundary vertices of the weighted alpha shape
+/// (weights r², `alpha` in m², `None` for the paper's α = D̄², in `mode`), then
+/// [`select_top_surface`] and [`measure_surface_line`].
+///
+/// # Errors
+/// [`SurfaceError::InvalidInput`] if the alpha shape rejects the disks or α, else as
+/// [`measure_surface`].
+pub fn measure_surface_alpha(
+    input: &SurfaceInput<'_>,
+    alpha: Option<f64>,
+    mode: super::alpha_shape::AlphaMode,
+    options: &SurfaceOptions,
+) -> Result<SurfaceMeasurement, SurfaceError> {
+    use super::alpha_shape::{default_alpha, AlphaShape};
+    let alpha = alpha.unwrap_or_else(|| default_alpha(input.disks));
+    let shape = AlphaShape::new(input.disks, alpha, mode)
+        .map_err(|e| SurfaceError::InvalidInput(format!("alpha shape: {e}")))?;
+    measure_surface(input, &shape.boundary_vertices(), options)
+}
 
 #[cfg(test)]
 mod tests {

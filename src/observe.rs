@@ -1,0 +1,229 @@
+//! The bridge from the engine to the measurement layer: snapshots of a [`World`] as disks,
+//! and a [`PileObserver`] that drives a run the way the paper measures it — outflow events
+//! into the avalanche detector, the particle count, and the surface (weighted alpha shape,
+//! angle of repose, roughness) every `sample_interval` steps (500 in the paper).
+//!
+//! The measurement layer itself ([`crate::measure`]) never sees the engine; this module is the
+//! only place where the two meet.
+
+use crate::measure::alpha_shape::AlphaMode;
+use crate::measure::analysis::Analysis;
+use crate::measure::avalanches::{AvalancheOptions, OutflowEvent as MeasuredOutflow};
+use crate::measure::steady_state::SurfaceSample;
+use crate::measure::surface::{
+    measure_surface_alpha, PileGeometry, SurfaceInput, SurfaceMeasurement, SurfaceOptions,
+};
+use crate::measure::Disk;
+use crate::world::World;
+use crate::{Error, ParticleId, Result};
+
+/// One snapshot of a world in the measurement layer's terms, in the world's internal order.
+#[derive(Clone, Debug)]
+pub struct Snapshot {
+    /// Stable ids of the grains.
+    pub ids: Vec<ParticleId>,
+    /// Centres and radii (m).
+    pub disks: Vec<Disk>,
+    /// Frozen on the sticky bottom.
+    pub frozen: Vec<bool>,
+    /// In flight: mobile and touching nothing in the last force evaluation.
+    pub in_flight: Vec<bool>,
+    /// Box geometry (m).
+    pub geometry: PileGeometry,
+}
+
+impl Snapshot {
+    /// Takes a snapshot of `world`.
+    pub fn of(world: &World) -> Snapshot {
+        let n = world.particle_count();
+        let (x, y, r) = (world.x(), world.y(), world.radii());
+        let ids = world.ids().to_vec();
+        let mut touching = std::collections::HashSet::with_capacity(2 * n);
+        for c in world.contacts() {
+            touching.insert(c.a);
+            touching.insert(c.b);
+        }
+        let frozen: Vec<bool> = (0..n).map(|i| world.is_frozen(i)).collect();
+        Snapshot {
+            disks: (0..n)
+                .map(|i| Disk {
+                    x: x[i],
+                    y: y[i],
+                    radius: r[i],
+                })
+                .collect(),
+            in_flight: (0..n)
+                .map(|i| !frozen[i] && !touching.contains(&ids[i]))
+                .collect(),
+            frozen,
+            ids,
+            geometry: PileGeometry {
+                left_wall_x: 0.0,
+                bottom_y: 0.0,
+                bottom_length: world.bottom_length(),
+            },
+        }
+    }
+
+    /// The surface measurement of this snapshot (alpha = `None`: the paper's D̄²).
+    pub fn measure_surface(
+        &self,
+        alpha: Option<f64>,
+        mode: AlphaMode,
+        options: &SurfaceOptions,
+    ) -> std::result::Result<SurfaceMeasurement, crate::measure::surface::SurfaceError> {
+        let input = SurfaceInput {
+            disks: &self.disks,
+            frozen: Some(&self.frozen),
+            in_flight: Some(&self.in_flight),
+            geometry: self.geometry,
+        };
+        measure_surface_alpha(&input, alpha, mode, options)
+    }
+}
+
+/// Options of a [`PileObserver`].
+#[derive(Clone, Copy, Debug)]
+pub struct ObserverOptions {
+    /// Steps between surface samples and particle counts (steps); the paper: 500.
+    pub sample_interval: u64,
+    /// Alpha of the weighted alpha shape (m²); `None` = the paper's D̄².
+    pub alpha: Option<f64>,
+    /// Alpha-shape mode; the paper (CGAL's default): general.
+    pub mode: AlphaMode,
+    /// Top-surface rule margins.
+    pub surface: SurfaceOptions,
+    /// Avalanche gap threshold (steps); the paper: 3000.
+    pub gap_threshold_steps: u64,
+}
+
+impl Default for ObserverOptions {
+    fn default() -> Self {
+        ObserverOptions {
+            sample_interval: 500,
+            alpha: None,
+            mode: AlphaMode::General,
+            surface: SurfaceOptions::default(),
+            gap_threshold_steps: 3000,
+        }
+    }
+}
+
+/// Runs a world in chunks of `sample_interval` steps and records the paper's measurements.
+#[derive(Clone, Debug)]
+pub struct PileObserver {
+    options: ObserverOptions,
+    analysis: Analysis,
+    last_surface: Option<SurfaceMeasurement>,
+    surface_failures: u64,
+    outflow_events: Vec<MeasuredOutflow>,
+    keep_events: bool,
+}
+
+impl PileObserver {
+    /// A new observer for a world with time step `dt` (s). `keep_events`: also keep every
+    /// outflow event (for writing them out).
+    pub fn new(options: ObserverOptions, dt: f64, keep_events: bool) -> Result<PileObserver> {
+        if options.sample_interval == 0 {
+            return Err(Error::InvalidArgument(
+                "sample_interval must be >= 1".into(),
+            ));
+        }
+        let analysis = Analysis::new(AvalancheOptions {
+            gap_threshold_steps: options.gap_threshold_steps,
+            dt_s: dt,
+        })
+        .map_err(|e| Error::InvalidArgument(e.to_string()))?;
+        Ok(PileObserver {
+            options,
+            analysis,
+            last_surface: None,
+            surface_failures: 0,
+            outflow_events: Vec::new(),
+            keep_events,
+        })
+    }
+
+    /// Advances `world` by `steps` steps, sampling every `sample_interval` steps of the
+    /// world's own clock (so the sampling grid does not depend on how calls are chunked).
+    pub fn advance(&mut self, world: &mut World, steps: u64) -> Result<()> {
+        let end = world.step_count() + steps;
+        while world.step_count() < end {
+            let interval = self.options.sample_interval;
+            let next = (world.step_count() / interval + 1) * interval;
+            world.step(next.min(end) - world.step_count())?;
+            self.drain_outflow(world)?;
+            if world.step_count() % interval == 0 {
+                self.sample(world)?;
+            }
+        }
+        Ok(())
+    }
+
+    fn drain_outflow(&mut self, world: &mut World) -> Result<()> {
+        for e in world.take_outflow(usize::MAX) {
+            let event = MeasuredOutflow {
+                particle_id: e.id,
+                step: e.step,
+            };
+            self.analysis
+                .record_outflow(event)
+                .map_err(|e| Error::InvalidArgument(e.to_string()))?;
+            if self.keep_events {
+                self.outflow_events.push(event);
+            }
+        }
+        Ok(())
+    }
+
+    fn sample(&mut self, world: &World) -> Result<()> {
+        let step = world.step_count();
+        self.analysis
+            .record_count(step, world.particle_count() as u64)
+            .map_err(|e| Error::InvalidArgument(e.to_string()))?;
+        let snap = Snapshot::of(world);
+        match snap.measure_surface(self.options.alpha, self.options.mode, &self.options.surface) {
+            Ok(m) => {
+                self.analysis.record_surface(SurfaceSample {
+                    step,
+                    angle_deg: m.angle_deg,
+                    roughness_d: m.roughness_d,
+                });
+                self.last_surface = Some(m);
+            }
+            // An early pile (a few grains) has no surface yet: counted, not an error.
+            Err(_) => self.surface_failures += 1,
+        }
+        Ok(())
+    }
+
+    /// The accumulated analysis (steady state, surface averages, avalanches).
+    pub fn analysis(&self) -> &Analysis {
+        &self.analysis
+    }
+
+    /// Mutable access, e.g. to close the open avalanche with [`Analysis::finish`].
+    pub fn analysis_mut(&mut self) -> &mut Analysis {
+        &mut self.analysis
+    }
+
+    /// The latest successful surface measurement.
+    pub fn last_surface(&self) -> Option<&SurfaceMeasurement> {
+        self.last_surface.as_ref()
+    }
+
+    /// Samples at which no surface could be measured (too few surface grains).
+    pub fn surface_failures(&self) -> u64 {
+        self.surface_failures
+    }
+
+    /// Every outflow event so far, if kept.
+    pub fn outflow_events(&self) -> &[MeasuredOutflow] {
+        &self.outflow_events
+    }
+
+    /// The options in use.
+    pub fn options(&self) -> &ObserverOptions {
+        &self.options
+    }
+}
