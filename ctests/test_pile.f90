@@ -11,6 +11,11 @@ program test_pile
   type(magpile_simulation) :: sim
   type(magpile_insertion_stats) :: stats
   type(magpile_energies) :: energy
+  type(magpile_analysis_options) :: aopts
+  type(magpile_analysis_summary) :: summary
+  type(magpile_avalanche), allocatable, target :: avalanches(:)
+  integer(c_size_t) :: nav, cap
+  integer(c_int32_t) :: status
   real(c_double), allocatable :: pos(:, :), d(:)
   integer(c_int64_t) :: n, left, id
   real(c_double) :: length, dist, worst
@@ -22,6 +27,8 @@ program test_pile
   cfg%bottom_length_diameters = 6.0_c_double
   cfg%insertion_count = 120
   call ok(magpile_simulation_create(cfg, sim))
+  call ok(magpile_analysis_options_default(aopts))
+  call ok(magpile_sim_enable_analysis(sim%handle, aopts))
 
   ! Bad input: a clear code and message, nothing else happens.
   call check(magpile_sim_add_particle(sim%handle, -1.0_c_double, 0.01_c_double, 0.0_c_double, &
@@ -40,6 +47,24 @@ program test_pile
   call check(stats%inserted == n + left, "inserted = in system + left")
   call check(left > 30, "grains leave over the open end")
   call check(energy%magnetic < 0.0_c_double, "a magnetized pile binds")
+
+  ! The run measured itself every 500 steps; avalanches are consistent with the outflow.
+  call ok(magpile_sim_get_analysis(sim%handle, summary))
+  call check(summary%samples == (120 * 3000 + 50000) / 500, "one sample every 500 steps")
+  nav = 0
+  call ok(magpile_sim_get_avalanches(sim%handle, c_null_ptr, 0_c_size_t, nav))
+  allocate(avalanches(max(nav, 1_c_size_t)))
+  cap = nav
+  call ok(magpile_sim_get_avalanches(sim%handle, c_loc(avalanches), cap, nav))
+  call check(sum(avalanches(1:nav)%size) <= left, "avalanches hold at most the grains that left")
+  call check(nav > 0, "grains left in avalanches")
+  print '(a, i0, a, i0)', "samples ", summary%samples, ", avalanches ", nav
+  ! Too small a buffer: the needed length comes back, nothing else is written.
+  if (nav > 1) then
+    cap = 1
+    status = magpile_sim_get_avalanches(sim%handle, c_loc(avalanches), cap, nav)
+    call check(status == MAGPILE_BUFFER_TOO_SMALL, "buffer too small reported")
+  end if
 
   call ok(magpile_simulation_positions(sim, pos))
   call ok(magpile_simulation_diameters(sim, d))

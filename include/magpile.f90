@@ -22,6 +22,9 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_BUFFER_TOO_SMALL = 7
   integer(c_int32_t), parameter :: MAGPILE_PANIC = 8
   integer(c_int32_t), parameter :: MAGPILE_NOT_FOUND = 9
+  integer(c_int32_t), parameter :: MAGPILE_NO_DATA = 10
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_GENERAL = 0
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_REGULARIZED = 1
 
   integer(c_int32_t), parameter :: MAGPILE_INSERTION_FIRED = 0
   integer(c_int32_t), parameter :: MAGPILE_INSERTION_GENTLE = 1
@@ -105,6 +108,70 @@ module magpile
     integer(c_int64_t) :: id
     integer(c_int64_t) :: step
   end type magpile_outflow_event
+
+  type, bind(c) :: magpile_analysis_options
+    integer(c_int64_t) :: struct_size
+    integer(c_int64_t) :: sample_interval
+    integer(c_int64_t) :: gap_threshold_steps
+    real(c_double) :: alpha
+    integer(c_int32_t) :: use_paper_alpha
+    integer(c_int32_t) :: mode
+  end type magpile_analysis_options
+
+  type, bind(c) :: magpile_analysis_summary
+    integer(c_int64_t) :: samples
+    integer(c_int64_t) :: surface_samples
+    integer(c_int64_t) :: steady_state_start_step
+    real(c_double) :: particles_mean
+    real(c_double) :: steady_state_drift_z
+    real(c_double) :: angle_of_repose_deg
+    real(c_double) :: angle_of_repose_err_deg
+    real(c_double) :: roughness_d
+    real(c_double) :: roughness_err_d
+    real(c_double) :: last_angle_of_repose_deg
+    real(c_double) :: last_roughness_d
+    real(c_double) :: avalanche_flow_per_s
+    real(c_double) :: avalanche_flow_err_per_s
+    integer(c_int64_t) :: steady_avalanche_count
+    integer(c_int64_t) :: avalanche_count
+    integer(c_int32_t) :: steady_state_reached
+    integer(c_int32_t) :: reserved
+  end type magpile_analysis_summary
+
+  type, bind(c) :: magpile_avalanche
+    integer(c_int64_t) :: start_step
+    integer(c_int64_t) :: end_step
+    integer(c_int64_t) :: size
+    integer(c_int64_t) :: duration_steps
+    real(c_double) :: duration_s
+  end type magpile_avalanche
+
+  type, bind(c) :: magpile_histogram_bin
+    real(c_double) :: lower
+    real(c_double) :: upper
+    real(c_double) :: centre
+    real(c_double) :: density
+    real(c_double) :: density_error
+    integer(c_int64_t) :: count
+  end type magpile_histogram_bin
+
+  type, bind(c) :: magpile_stretched_exponential
+    real(c_double) :: p0
+    real(c_double) :: p0_error
+    real(c_double) :: x0
+    real(c_double) :: x0_error
+    real(c_double) :: gamma
+    real(c_double) :: gamma_error
+    real(c_double) :: chi2
+    integer(c_int64_t) :: dof
+  end type magpile_stretched_exponential
+
+  type, bind(c) :: magpile_size_duration
+    integer(c_int64_t) :: size
+    integer(c_int64_t) :: avalanches
+    real(c_double) :: mean_duration_s
+    real(c_double) :: std_error_s
+  end type magpile_size_duration
 
   ! A simulation handle: wraps the opaque magpile_sim pointer.
   type :: magpile_simulation
@@ -328,6 +395,118 @@ module magpile
       real(c_double), value :: stiffness, effective_mass, damping_constant, speed
       real(c_double), intent(out) :: out
       integer(c_int32_t) :: magpile_restitution
+    end function
+    ! --- measurement ---
+    function magpile_analysis_options_default(options) bind(c, name="magpile_analysis_options_default")
+      import :: c_int32_t, magpile_analysis_options
+      type(magpile_analysis_options), intent(out) :: options
+      integer(c_int32_t) :: magpile_analysis_options_default
+    end function
+    function magpile_sim_enable_analysis(sim, options) bind(c, name="magpile_sim_enable_analysis")
+      import :: c_int32_t, c_ptr, magpile_analysis_options
+      type(c_ptr), value :: sim
+      type(magpile_analysis_options), intent(in) :: options
+      integer(c_int32_t) :: magpile_sim_enable_analysis
+    end function
+    function magpile_sim_get_surface(sim, ids, capacity, needed, angle_deg, roughness_d) &
+        bind(c, name="magpile_sim_get_surface")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: sim, ids
+      integer(c_size_t), value :: capacity
+      integer(c_size_t), intent(out) :: needed
+      real(c_double), intent(out) :: angle_deg, roughness_d
+      integer(c_int32_t) :: magpile_sim_get_surface
+    end function
+    function magpile_sim_get_analysis(sim, out) bind(c, name="magpile_sim_get_analysis")
+      import :: c_int32_t, c_ptr, magpile_analysis_summary
+      type(c_ptr), value :: sim
+      type(magpile_analysis_summary), intent(out) :: out
+      integer(c_int32_t) :: magpile_sim_get_analysis
+    end function
+    function magpile_sim_get_avalanches(sim, buffer, capacity, needed) &
+        bind(c, name="magpile_sim_get_avalanches")
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: sim, buffer
+      integer(c_size_t), value :: capacity
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_sim_get_avalanches
+    end function
+    function magpile_avalanches_from_events(events, n, gap_threshold_steps, time_step, buffer, &
+        capacity, needed) bind(c, name="magpile_avalanches_from_events")
+      import :: c_int32_t, c_ptr, c_size_t, c_int64_t, c_double
+      type(c_ptr), value :: events, buffer
+      integer(c_size_t), value :: n, capacity
+      integer(c_int64_t), value :: gap_threshold_steps
+      real(c_double), value :: time_step
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_avalanches_from_events
+    end function
+    function magpile_size_distribution(avalanches, n, bins_per_decade, buffer, capacity, needed) &
+        bind(c, name="magpile_size_distribution")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: avalanches, buffer
+      integer(c_size_t), value :: n, capacity
+      real(c_double), value :: bins_per_decade
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_size_distribution
+    end function
+    function magpile_duration_distribution(avalanches, n, bins_per_decade, buffer, capacity, &
+        needed) bind(c, name="magpile_duration_distribution")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: avalanches, buffer
+      integer(c_size_t), value :: n, capacity
+      real(c_double), value :: bins_per_decade
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_duration_distribution
+    end function
+    function magpile_fit_stretched_exponential(avalanches, n, durations, bins_per_decade, out) &
+        bind(c, name="magpile_fit_stretched_exponential")
+      import :: c_int32_t, c_ptr, c_size_t, c_double, magpile_stretched_exponential
+      type(c_ptr), value :: avalanches
+      integer(c_size_t), value :: n
+      integer(c_int32_t), value :: durations
+      real(c_double), value :: bins_per_decade
+      type(magpile_stretched_exponential), intent(out) :: out
+      integer(c_int32_t) :: magpile_fit_stretched_exponential
+    end function
+    function magpile_average_avalanche_flow(avalanches, n, min_size, flow, flow_error) &
+        bind(c, name="magpile_average_avalanche_flow")
+      import :: c_int32_t, c_ptr, c_size_t, c_int64_t, c_double
+      type(c_ptr), value :: avalanches
+      integer(c_size_t), value :: n
+      integer(c_int64_t), value :: min_size
+      real(c_double), intent(out) :: flow, flow_error
+      integer(c_int32_t) :: magpile_average_avalanche_flow
+    end function
+    function magpile_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
+        bind(c, name="magpile_mean_duration_per_size")
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: avalanches, buffer
+      integer(c_size_t), value :: n, capacity
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_mean_duration_per_size
+    end function
+    function magpile_rescale_distribution(bins, n, force_ratio, beta, out) &
+        bind(c, name="magpile_rescale_distribution")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: bins, out
+      integer(c_size_t), value :: n
+      real(c_double), value :: force_ratio, beta
+      integer(c_int32_t) :: magpile_rescale_distribution
+    end function
+    ! Surface analysis of a snapshot from any code: xyr(3, n) = x, y, r (m); frozen(n) 0/1 or
+    ! c_null_ptr; boundary/surface index buffers are 0-based (C indices).
+    function magpile_surface_analyze(xyr, n, frozen, bottom_length, alpha, use_paper_alpha, mode, &
+        boundary, boundary_capacity, boundary_needed, surface, surface_capacity, surface_needed, &
+        angle_deg, roughness_d) bind(c, name="magpile_surface_analyze")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: xyr, frozen, boundary, surface
+      integer(c_size_t), value :: n, boundary_capacity, surface_capacity
+      real(c_double), value :: bottom_length, alpha
+      integer(c_int32_t), value :: use_paper_alpha, mode
+      integer(c_size_t), intent(out) :: boundary_needed, surface_needed
+      real(c_double), intent(out) :: angle_deg, roughness_d
+      integer(c_int32_t) :: magpile_surface_analyze
     end function
     function magpile_status_string_c(status) bind(c, name="magpile_status_string")
       import :: c_int32_t, c_ptr

@@ -70,6 +70,16 @@
 #define MAGPILE_SET_C 2
 
 /**
+ * Alpha-shape mode GENERAL (CGAL's default, the paper's choice).
+ */
+#define MAGPILE_ALPHA_GENERAL 0
+
+/**
+ * Alpha-shape mode REGULARIZED (only edges bounding interior faces).
+ */
+#define MAGPILE_ALPHA_REGULARIZED 1
+
+/**
  * `b` of a contact with the left wall.
  */
 #define MAGPILE_WALL_LEFT UINT64_MAX
@@ -262,6 +272,241 @@ typedef struct magpile_config {
 } magpile_config;
 
 /**
+ * How a simulation measures itself once `magpile_sim_enable_analysis` is called.
+ */
+typedef struct magpile_analysis_options {
+    /**
+     * `sizeof(magpile_analysis_options)` (bytes), set by `magpile_analysis_options_default`.
+     */
+    uint64_t struct_size;
+    /**
+     * Steps between surface samples and particle counts (steps); the paper: 500.
+     */
+    uint64_t sample_interval;
+    /**
+     * Largest gap between consecutive outflow events of one avalanche, exclusive (steps);
+     * the paper: 3000.
+     */
+    uint64_t gap_threshold_steps;
+    /**
+     * Alpha of the weighted alpha shape (m²); used only if `use_paper_alpha` is 0.
+     */
+    double alpha;
+    /**
+     * 1: alpha = (mean diameter)², the paper's choice; 0: `alpha` is used.
+     */
+    int32_t use_paper_alpha;
+    /**
+     * `MAGPILE_ALPHA_GENERAL` or `MAGPILE_ALPHA_REGULARIZED`.
+     */
+    int32_t mode;
+} magpile_analysis_options;
+
+/**
+ * Measurements of a simulation so far. Values that cannot be measured yet are NaN.
+ */
+typedef struct magpile_analysis_summary {
+    /**
+     * Particle-count samples taken (samples).
+     */
+    uint64_t samples;
+    /**
+     * Surface samples taken (samples); fewer than `samples` while no surface exists.
+     */
+    uint64_t surface_samples;
+    /**
+     * First step of the steady state (steps), 0 if not detected.
+     */
+    uint64_t steady_state_start_step;
+    /**
+     * Mean number of particles in the steady state (particles).
+     */
+    double particles_mean;
+    /**
+     * Drift of the count in the steady part in standard errors; |z| <= 3: steady.
+     */
+    double steady_state_drift_z;
+    /**
+     * Time-averaged angle of repose over the steady state (degrees).
+     */
+    double angle_of_repose_deg;
+    /**
+     * Its block-averaged standard error (degrees).
+     */
+    double angle_of_repose_err_deg;
+    /**
+     * Time-averaged surface roughness (mean diameters).
+     */
+    double roughness_d;
+    /**
+     * Its block-averaged standard error (mean diameters).
+     */
+    double roughness_err_d;
+    /**
+     * Angle of repose of the last surface sample (degrees).
+     */
+    double last_angle_of_repose_deg;
+    /**
+     * Roughness of the last surface sample (mean diameters).
+     */
+    double last_roughness_d;
+    /**
+     * Average avalanche flow over the steady state's avalanches (particles/s).
+     */
+    double avalanche_flow_per_s;
+    /**
+     * Its standard error (particles/s).
+     */
+    double avalanche_flow_err_per_s;
+    /**
+     * Completed avalanches that started in the steady state (avalanches).
+     */
+    uint64_t steady_avalanche_count;
+    /**
+     * Completed avalanches since the analysis was enabled (avalanches).
+     */
+    uint64_t avalanche_count;
+    /**
+     * 1 if the count has stopped drifting (|drift z| <= 3), else 0.
+     */
+    int32_t steady_state_reached;
+    /**
+     * Reserved, 0.
+     */
+    int32_t reserved;
+} magpile_analysis_summary;
+
+/**
+ * One avalanche: a run of outflow events with consecutive gaps below the threshold.
+ */
+typedef struct magpile_avalanche {
+    /**
+     * Step of the first event (steps).
+     */
+    uint64_t start_step;
+    /**
+     * Step of the last event (steps).
+     */
+    uint64_t end_step;
+    /**
+     * Particles that left (particles).
+     */
+    uint64_t size;
+    /**
+     * `end_step − start_step` (steps).
+     */
+    uint64_t duration_steps;
+    /**
+     * Duration (s).
+     */
+    double duration_s;
+} magpile_avalanche;
+
+/**
+ * One grain leaving the system.
+ */
+typedef struct magpile_outflow_event {
+    /**
+     * Id of the grain that left.
+     */
+    uint64_t id;
+    /**
+     * Step at the end of which it was removed.
+     */
+    uint64_t step;
+} magpile_outflow_event;
+
+/**
+ * One bin of a normalized, logarithmically binned distribution.
+ */
+typedef struct magpile_histogram_bin {
+    /**
+     * Lower edge (unit of the variable: particles or s).
+     */
+    double lower;
+    /**
+     * Upper edge.
+     */
+    double upper;
+    /**
+     * Representative abscissa (geometric centre).
+     */
+    double centre;
+    /**
+     * Probability density (1/unit).
+     */
+    double density;
+    /**
+     * Poisson error of the density (1/unit).
+     */
+    double density_error;
+    /**
+     * Samples in the bin.
+     */
+    uint64_t count;
+} magpile_histogram_bin;
+
+/**
+ * Fit of P(x) = P0·exp(−(x/x0)^γ) with standard errors.
+ */
+typedef struct magpile_stretched_exponential {
+    /**
+     * P0 (1/unit of x).
+     */
+    double p0;
+    /**
+     * Standard error of P0.
+     */
+    double p0_error;
+    /**
+     * x0 (unit of x).
+     */
+    double x0;
+    /**
+     * Standard error of x0.
+     */
+    double x0_error;
+    /**
+     * Stretched exponent γ (dimensionless); the paper: 0.43 at f = 0.
+     */
+    double gamma;
+    /**
+     * Standard error of γ.
+     */
+    double gamma_error;
+    /**
+     * Poisson deviance at the maximum (dimensionless).
+     */
+    double chi2;
+    /**
+     * Degrees of freedom (bins − 3).
+     */
+    uint64_t dof;
+} magpile_stretched_exponential;
+
+/**
+ * Mean avalanche duration at one size.
+ */
+typedef struct magpile_size_duration {
+    /**
+     * Avalanche size (particles).
+     */
+    uint64_t size;
+    /**
+     * Avalanches of that size.
+     */
+    uint64_t avalanches;
+    /**
+     * Mean duration (s).
+     */
+    double mean_duration_s;
+    /**
+     * Standard error of the mean (s).
+     */
+    double std_error_s;
+} magpile_size_duration;
+
+/**
  * Energies of the current state (J).
  */
 typedef struct magpile_energies {
@@ -328,20 +573,6 @@ typedef struct magpile_contact {
 } magpile_contact;
 
 /**
- * One grain leaving the system.
- */
-typedef struct magpile_outflow_event {
-    /**
-     * Id of the grain that left.
-     */
-    uint64_t id;
-    /**
-     * Step at the end of which it was removed.
-     */
-    uint64_t step;
-} magpile_outflow_event;
-
-/**
  * Success.
  */
 #define MAGPILE_OK 0
@@ -392,6 +623,12 @@ typedef struct magpile_outflow_event {
  */
 #define MAGPILE_NOT_FOUND 9
 
+/**
+ * Not enough data for the measurement (no surface yet, too few avalanches or samples, or
+ * the analysis was not enabled); the message says which.
+ */
+#define MAGPILE_NO_DATA 10
+
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
@@ -421,6 +658,194 @@ magpile_status magpile_config_paper(int32_t set, double force_ratio, struct magp
  * `config` must be NULL or point to writable memory for one `magpile_config`.
  */
 magpile_status magpile_config_empty(struct magpile_config *config);
+
+/**
+ * Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
+ * alpha = D̄², GENERAL mode.
+ *
+ * # Safety
+ * `options` NULL or writable.
+ */
+magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options);
+
+/**
+ * Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
+ * the particle count and the surface every `sample_interval` steps and feeds every outflow
+ * event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
+ * too). Calling it again restarts the analysis.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `options` NULL or a valid struct.
+ */
+magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
+                                           const struct magpile_analysis_options *options);
+
+/**
+ * Surface particles of the current state (ids, in the order of the surface line fit), the
+ * angle of repose (degrees) and the roughness (mean diameters) — the paper's measurement
+ * (weighted alpha shape with α = D̄², GENERAL mode, top-surface rule of
+ * `magpile::measure::surface`). Any of `angle_deg`, `roughness_d` may be NULL; the id buffer
+ * follows the buffer convention. `MAGPILE_NO_DATA` if the pile has no surface yet.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
+ */
+magpile_status magpile_sim_get_surface(struct magpile_sim *sim,
+                                       uint64_t *ids,
+                                       size_t capacity,
+                                       size_t *needed,
+                                       double *angle_deg,
+                                       double *roughness_d);
+
+/**
+ * The running measurements since `magpile_sim_enable_analysis` (`MAGPILE_NO_DATA` if it was
+ * not called). Unavailable values are NaN.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_analysis(struct magpile_sim *sim,
+                                        struct magpile_analysis_summary *out);
+
+/**
+ * The completed avalanches since the analysis was enabled, in time order (the one still
+ * open is not included). Buffer convention. `MAGPILE_NO_DATA` without analysis.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_sim_get_avalanches(struct magpile_sim *sim,
+                                          struct magpile_avalanche *buffer,
+                                          size_t capacity,
+                                          size_t *needed);
+
+/**
+ * Avalanches from a stream of outflow events (from magpile or any other code), events in
+ * step order: consecutive events closer than `gap_threshold_steps` belong to one avalanche;
+ * `time_step` (s) converts durations to seconds. Buffer convention.
+ *
+ * # Safety
+ * `events` NULL (n = 0) or valid for `n`; `buffer` NULL or valid for `capacity`; `needed`
+ * writable.
+ */
+magpile_status magpile_avalanches_from_events(const struct magpile_outflow_event *events,
+                                              size_t n,
+                                              uint64_t gap_threshold_steps,
+                                              double time_step,
+                                              struct magpile_avalanche *buffer,
+                                              size_t capacity,
+                                              size_t *needed);
+
+/**
+ * Log-binned size distribution P(s) of `n` avalanches (integer bins, `bins_per_decade` per
+ * factor 10; density per particle). Buffer convention, in bins.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_size_distribution(const struct magpile_avalanche *avalanches,
+                                         size_t n,
+                                         double bins_per_decade,
+                                         struct magpile_histogram_bin *buffer,
+                                         size_t capacity,
+                                         size_t *needed);
+
+/**
+ * Log-binned duration distribution P(τ) (density per second, conditional on τ > 0: the
+ * zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
+ *
+ * # Safety
+ * As `magpile_size_distribution`.
+ */
+magpile_status magpile_duration_distribution(const struct magpile_avalanche *avalanches,
+                                             size_t n,
+                                             double bins_per_decade,
+                                             struct magpile_histogram_bin *buffer,
+                                             size_t capacity,
+                                             size_t *needed);
+
+/**
+ * Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = 0) or duration (`durations` = 1)
+ * distribution of the avalanches, by Poisson maximum likelihood on the log-binned
+ * histogram, with standard errors from the Fisher matrix.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `out` writable.
+ */
+magpile_status magpile_fit_stretched_exponential(const struct magpile_avalanche *avalanches,
+                                                 size_t n,
+                                                 int32_t durations,
+                                                 double bins_per_decade,
+                                                 struct magpile_stretched_exponential *out);
+
+/**
+ * Average avalanche flow (particles/s) and its standard error: the inverse slope of the mean
+ * duration versus size over avalanches of at least `min_size` particles (2 recommended:
+ * single-event avalanches have zero duration whatever the flow).
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
+ */
+magpile_status magpile_average_avalanche_flow(const struct magpile_avalanche *avalanches,
+                                              size_t n,
+                                              uint64_t min_size,
+                                              double *flow,
+                                              double *flow_error);
+
+/**
+ * Mean duration per avalanche size. Buffer convention, one entry per size present.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_mean_duration_per_size(const struct magpile_avalanche *avalanches,
+                                              size_t n,
+                                              struct magpile_size_duration *buffer,
+                                              size_t capacity,
+                                              size_t *needed);
+
+/**
+ * Scaling collapse: rescales `n` histogram bins by P(x, f) = f^{−β} Q(x/f^β) into `out`
+ * (`n` bins: centre and edges divided by f^β, density and error multiplied by f^β). The
+ * paper: β = 1 for sizes (1 < f < 7), β = 1/2 for durations (7 < f < 25).
+ *
+ * # Safety
+ * `bins` valid for `n`; `out` valid for `n` writes.
+ */
+magpile_status magpile_rescale_distribution(const struct magpile_histogram_bin *bins,
+                                            size_t n,
+                                            double force_ratio,
+                                            double beta,
+                                            struct magpile_histogram_bin *out);
+
+/**
+ * The surface analysis on a snapshot from any code: `n` disks as `xyr` = x0, y0, r0, x1, …
+ * (m), optional `frozen` flags (0/1, may be NULL), the box (left wall at x = 0, bottom at
+ * y = 0 of length `bottom_length` m), alpha (m², `use_paper_alpha` = 1 for D̄²) and mode.
+ * Writes the indices (0-based, into the input) of the boundary vertices of the alpha shape
+ * (`boundary`, buffer convention, may be NULL with capacity 0), of the top-surface particles
+ * (`surface`, same), the angle of repose (degrees) and roughness (mean diameters).
+ * `MAGPILE_NO_DATA` if there is no surface (the boundary is still written).
+ *
+ * # Safety
+ * `xyr` valid for 3n reads; `frozen` NULL or valid for n; buffers per the convention;
+ * `angle_deg`, `roughness_d` NULL or writable.
+ */
+magpile_status magpile_surface_analyze(const double *xyr,
+                                       size_t n,
+                                       const int32_t *frozen,
+                                       double bottom_length,
+                                       double alpha,
+                                       int32_t use_paper_alpha,
+                                       int32_t mode,
+                                       uint64_t *boundary,
+                                       size_t boundary_capacity,
+                                       size_t *boundary_needed,
+                                       uint64_t *surface,
+                                       size_t surface_capacity,
+                                       size_t *surface_needed,
+                                       double *angle_deg,
+                                       double *roughness_d);
 
 /**
  * Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).

@@ -17,6 +17,10 @@ use crate::measure::Disk;
 use crate::world::World;
 use crate::{Error, ParticleId, Result};
 
+/// Speed (m/s) above which a grain touching nothing counts as in flight: a tenth of the
+/// paper's 0.5 m/s impact speed.
+pub const IN_FLIGHT_SPEED: f64 = 0.05;
+
 /// One snapshot of a world in the measurement layer's terms, in the world's internal order.
 #[derive(Clone, Debug)]
 pub struct Snapshot {
@@ -26,7 +30,10 @@ pub struct Snapshot {
     pub disks: Vec<Disk>,
     /// Frozen on the sticky bottom.
     pub frozen: Vec<bool>,
-    /// In flight: mobile and touching nothing in the last force evaluation.
+    /// In flight: mobile, touching nothing in the last force evaluation, and faster than
+    /// [`IN_FLIGHT_SPEED`]. Both conditions: grains of a pile that is being hit rattle and
+    /// lose their contacts for a few steps at a time at mm/s speeds, while a grain in flight
+    /// moves at a good fraction of the 0.5 m/s impact speed.
     pub in_flight: Vec<bool>,
     /// Box geometry (m).
     pub geometry: PileGeometry,
@@ -37,6 +44,7 @@ impl Snapshot {
     pub fn of(world: &World) -> Snapshot {
         let n = world.particle_count();
         let (x, y, r) = (world.x(), world.y(), world.radii());
+        let (vx, vy) = world.velocities();
         let ids = world.ids().to_vec();
         let mut touching = std::collections::HashSet::with_capacity(2 * n);
         for c in world.contacts() {
@@ -53,7 +61,11 @@ impl Snapshot {
                 })
                 .collect(),
             in_flight: (0..n)
-                .map(|i| !frozen[i] && !touching.contains(&ids[i]))
+                .map(|i| {
+                    !frozen[i]
+                        && !touching.contains(&ids[i])
+                        && vx[i].hypot(vy[i]) > IN_FLIGHT_SPEED
+                })
                 .collect(),
             frozen,
             ids,
@@ -118,6 +130,8 @@ pub struct PileObserver {
     surface_failures: u64,
     outflow_events: Vec<MeasuredOutflow>,
     keep_events: bool,
+    /// `world.outflow_total()` already recorded.
+    outflow_seen: u64,
 }
 
 impl PileObserver {
@@ -141,11 +155,13 @@ impl PileObserver {
             surface_failures: 0,
             outflow_events: Vec::new(),
             keep_events,
+            outflow_seen: 0,
         })
     }
 
     /// Advances `world` by `steps` steps, sampling every `sample_interval` steps of the
     /// world's own clock (so the sampling grid does not depend on how calls are chunked).
+    /// Outflow events stay in the world's queue (take them with [`World::take_outflow`]).
     pub fn advance(&mut self, world: &mut World, steps: u64) -> Result<()> {
         let end = world.step_count() + steps;
         while world.step_count() < end {
@@ -160,8 +176,21 @@ impl PileObserver {
         Ok(())
     }
 
-    fn drain_outflow(&mut self, world: &mut World) -> Result<()> {
-        for e in world.take_outflow(usize::MAX) {
+    /// Records the outflow events that happened since the last call. It reads the world's
+    /// queue without taking from it (the user may take the events too); the new events are
+    /// the last `outflow_total − seen` of the queue, since the queue is only taken from the
+    /// front and between steps.
+    fn drain_outflow(&mut self, world: &World) -> Result<()> {
+        let new = (world.outflow_total() - self.outflow_seen) as usize;
+        self.outflow_seen = world.outflow_total();
+        let pending = world.pending_outflow();
+        if new > pending.len() {
+            return Err(Error::InvalidArgument(format!(
+                "{} outflow events were taken before the observer saw them",
+                new - pending.len()
+            )));
+        }
+        for e in &pending[pending.len() - new..] {
             let event = MeasuredOutflow {
                 particle_id: e.id,
                 step: e.step,
@@ -195,6 +224,12 @@ impl PileObserver {
             Err(_) => self.surface_failures += 1,
         }
         Ok(())
+    }
+
+    /// Ignores the outflow events that already happened in `world` (for an observer attached
+    /// to a running world).
+    pub fn skip_outflow_before(&mut self, world: &World) {
+        self.outflow_seen = world.outflow_total();
     }
 
     /// The accumulated analysis (steady state, surface averages, avalanches).

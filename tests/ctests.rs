@@ -168,6 +168,18 @@ fn c_dipoles_momentum_and_sticky_bottom() {
 }
 
 #[test]
+fn c_measurement_layer() {
+    let exe = build_c(
+        "test_measure",
+        &["ctests/test_measure.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror"],
+    );
+    let out = run(&exe);
+    assert!(out.contains("test_measure: all checks passed"), "{out}");
+}
+
+#[test]
 fn cxx_short_pile() {
     let exe = build_c(
         "test_pile_cxx",

@@ -392,6 +392,8 @@ fn run(args: &[String]) -> Result<(), Failure> {
         let n = chunk.min(total_steps - world.step_count());
         let before = world.particle_count() as f64;
         observer.advance(&mut world, n)?;
+        // The observer keeps what it needs; free the world's queue.
+        world.take_outflow(usize::MAX);
         particle_steps += n as f64 * 0.5 * (before + world.particle_count() as f64);
         if !opts.quiet
             && (terminal
@@ -753,8 +755,8 @@ fn write_outputs(
 // ---------------------------------------------------------------------------------------
 // surface
 
-/// A snapshot file: one disk per line, `x y r [frozen]` (m, m, m, 0/1), whitespace or
-/// comma separated; `#` starts a comment.
+/// A snapshot file: one disk per line, `x y r [frozen [id]]` (m, m, m, 0/1, integer),
+/// whitespace or comma separated; `#` starts a comment. The id column is ignored.
 fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("cannot read {path}: {e}")))?;
@@ -771,9 +773,9 @@ fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> 
             .filter(|s| !s.is_empty())
             .collect();
         let bad = |why: String| Failure::Input(format!("{path}:{}: {why}: `{line}`", lineno + 1));
-        if cols.len() != 3 && cols.len() != 4 {
+        if !(3..=5).contains(&cols.len()) {
             return Err(bad(format!(
-                "expected 3 or 4 columns (x y r [frozen]), found {}",
+                "expected 3 to 5 columns (x y r [frozen [id]]), found {}",
                 cols.len()
             )));
         }
@@ -789,7 +791,7 @@ fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> 
         if v[2] <= 0.0 {
             return Err(bad("radius must be > 0".into()));
         }
-        let four = cols.len() == 4;
+        let four = cols.len() >= 4;
         if *has_frozen.get_or_insert(four) != four {
             return Err(bad("every line must have the same number of columns".into()));
         }

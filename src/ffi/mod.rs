@@ -9,9 +9,11 @@
 //! * a thread-local message describes the last failure on the calling thread.
 
 mod config;
+mod measure;
 mod sim;
 mod status;
 
 pub use config::*;
+pub use measure::*;
 pub use sim::*;
 pub use status::*;

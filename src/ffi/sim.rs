@@ -7,12 +7,15 @@
 use super::config::magpile_config;
 use super::status::*;
 use crate::interactions::hertz;
+use crate::observe::PileObserver;
 use crate::{ParticleSpec, World};
 
 /// An opaque simulation. One thread at a time per simulation; a simulation may move between
 /// threads; separate simulations can run in parallel.
 pub struct magpile_sim {
     world: World,
+    /// The paper's measurements, once `magpile_sim_enable_analysis` was called.
+    observer: Option<PileObserver>,
 }
 
 /// One contact of the last force evaluation, for force-chain pictures.
@@ -91,6 +94,28 @@ unsafe fn with_sim(
     )
 }
 
+/// As [`with_sim`], with the observer too.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle from `magpile_sim_create`.
+pub(crate) unsafe fn with_world_and_observer(
+    sim: *mut magpile_sim,
+    f: impl FnOnce(&mut World, &mut Option<PileObserver>) -> FfiResult,
+) -> magpile_status {
+    if sim.is_null() {
+        return guard(|| Err(FfiError::Null("sim")), || {});
+    }
+    guard(
+        // SAFETY: live handle, one thread at a time (documented contract).
+        || unsafe {
+            let s = &mut *sim;
+            f(&mut s.world, &mut s.observer)
+        },
+        // SAFETY: as above; the closure above has ended (it unwound).
+        || unsafe { (*sim).world.poison() },
+    )
+}
+
 /// Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
 ///
 /// # Safety
@@ -114,7 +139,12 @@ pub unsafe extern "C" fn magpile_sim_create(
             let cfg = unsafe { (*config).to_config()? };
             let world = World::new(cfg)?;
             // SAFETY: out is writable.
-            unsafe { out.write(Box::into_raw(Box::new(magpile_sim { world }))) };
+            unsafe {
+                out.write(Box::into_raw(Box::new(magpile_sim {
+                    world,
+                    observer: None,
+                })))
+            };
             Ok(())
         },
         || {},
@@ -177,7 +207,12 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_step(sim: *mut magpile_sim, steps: u64) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| Ok(w.step(steps)?)) }
+    unsafe {
+        with_world_and_observer(sim, |w, observer| match observer {
+            Some(o) => Ok(o.advance(w, steps)?),
+            None => Ok(w.step(steps)?),
+        })
+    }
 }
 
 /// Changes the interparticle force ratio f (dimensionless, ≥ 0) during a run.

@@ -32,6 +32,9 @@ pub const MAGPILE_BUFFER_TOO_SMALL: magpile_status = 7;
 pub const MAGPILE_PANIC: magpile_status = 8;
 /// No particle with the given id is in the system.
 pub const MAGPILE_NOT_FOUND: magpile_status = 9;
+/// Not enough data for the measurement (no surface yet, too few avalanches or samples, or
+/// the analysis was not enabled); the message says which.
+pub const MAGPILE_NO_DATA: magpile_status = 10;
 
 /// Major version of this header (must agree with `magpile_version_number()` at run time).
 pub const MAGPILE_VERSION_MAJOR: u32 = 0;
@@ -49,6 +52,7 @@ pub(crate) enum FfiError {
     BufferTooSmall { needed: usize, capacity: usize },
     NotFound(u64),
     Invalid(String),
+    NoData(String),
 }
 
 impl From<Error> for FfiError {
@@ -71,6 +75,7 @@ impl FfiError {
             FfiError::BufferTooSmall { .. } => MAGPILE_BUFFER_TOO_SMALL,
             FfiError::NotFound(_) => MAGPILE_NOT_FOUND,
             FfiError::Invalid(_) => MAGPILE_INVALID_ARGUMENT,
+            FfiError::NoData(_) => MAGPILE_NO_DATA,
         }
     }
 
@@ -83,6 +88,7 @@ impl FfiError {
             }
             FfiError::NotFound(id) => format!("no particle with id {id} is in the system"),
             FfiError::Invalid(m) => format!("invalid argument: {m}"),
+            FfiError::NoData(m) => format!("not enough data: {m}"),
         }
     }
 }
@@ -179,6 +185,7 @@ pub extern "C" fn magpile_status_string(status: magpile_status) -> *const c_char
         MAGPILE_BUFFER_TOO_SMALL => b"buffer too small\0",
         MAGPILE_PANIC => b"internal error (panic)\0",
         MAGPILE_NOT_FOUND => b"not found\0",
+        MAGPILE_NO_DATA => b"not enough data\0",
         _ => b"unknown status code\0",
     };
     s.as_ptr().cast()

@@ -1,0 +1,204 @@
+//! The `magpile` command-line program: `surface` on external snapshots (JSON, exit 2 on
+//! malformed input naming the line) and `run` writing its summary and data files.
+
+use std::process::Command;
+
+fn magpile() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_magpile"))
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("magpile-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// A triangular-lattice heap cut along a line at `theta` degrees (radii 0.1 % larger than
+/// touching, like a real pile's Hertz overlaps), as `x y r frozen` lines.
+fn heap(theta: f64) -> String {
+    let d = 0.8e-3;
+    let (t, dy, l) = (theta.to_radians().tan(), 3f64.sqrt() / 2.0 * d, 51.25 * d);
+    let mut s = String::from("# x y r frozen\n");
+    for row in 0..100 {
+        let y = d / 2.0 + row as f64 * dy;
+        for col in 0..100 {
+            let x = if row % 2 == 1 { d } else { d / 2.0 } + col as f64 * d;
+            if x > l - d / 2.0 || y > 20.0 * d - x * t {
+                break;
+            }
+            s += &format!("{x:e} {y:e} {:e} {}\n", 0.5005 * d, (row == 0) as u8);
+        }
+    }
+    s
+}
+
+fn json_number(json: &str, key: &str) -> f64 {
+    let i = json
+        .find(&format!("\"{key}\":"))
+        .unwrap_or_else(|| panic!("no {key} in {json}"));
+    let rest = &json[i + key.len() + 3..];
+    let end = rest.find([',', '\n', '}']).unwrap();
+    rest[..end].trim().parse().unwrap_or(f64::NAN)
+}
+
+#[test]
+fn surface_of_a_known_heap() {
+    let dir = tmp("surface");
+    let file = dir.join("heap.txt");
+    std::fs::write(&file, heap(25.0)).unwrap();
+    let out = magpile().arg("surface").arg(&file).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let json = String::from_utf8(out.stdout).unwrap();
+    for key in [
+        "\"boundary\"",
+        "\"surface\"",
+        "\"angle_deg\"",
+        "\"roughness_d\"",
+    ] {
+        assert!(json.contains(key), "{key} missing in {json}");
+    }
+    // Stair-step surface of a lattice cut at 25°: within 2° (see ctests/test_measure.c).
+    let angle = json_number(&json, "angle_deg");
+    assert!((angle - 25.0).abs() < 2.0, "angle {angle}");
+    // Regularized mode and an explicit alpha are accepted.
+    let out = magpile()
+        .args(["surface", "--mode", "regularized", "--alpha", "6.4e-7"])
+        .arg(&file)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+}
+
+#[test]
+fn malformed_snapshots_exit_2_naming_the_line() {
+    let dir = tmp("bad");
+    for (content, needle) in [
+        (
+            "1e-3 1e-3 4e-4\n2e-3 oops 4e-4\n",
+            ":2: column 2 is not a number",
+        ),
+        ("# header\n1e-3 1e-3\n", ":2: expected 3 to 5 columns"),
+        ("1e-3 1e-3 -4e-4\n", ":1: radius must be > 0"),
+        (
+            "1e-3 1e-3 4e-4 1\n2e-3 1e-3 4e-4\n",
+            ":2: every line must have the same number",
+        ),
+        ("1e-3 1e-3 4e-4 7\n", ":1: frozen flag must be 0 or 1"),
+        ("1e-3 nan 4e-4\n", ":1: column 2 is not finite"),
+    ] {
+        let f = dir.join("bad.txt");
+        std::fs::write(&f, content).unwrap();
+        let out = magpile().arg("surface").arg(&f).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{content:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{content:?}: {err}");
+    }
+    let out = magpile()
+        .args(["surface", "/nonexistent/file"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let out = magpile()
+        .args(["surface", "--mode", "weird", "x"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
+#[test]
+fn run_writes_a_summary_and_its_data() {
+    let dir = tmp("run");
+    let out = magpile()
+        .args([
+            "run",
+            "--f",
+            "2",
+            "--set",
+            "b",
+            "--insertions",
+            "40",
+            "--seed",
+            "3",
+            "--quiet",
+        ])
+        .args(["--param", "bottom_length_diameters=10", "--out"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    for key in [
+        "f",
+        "set",
+        "seed",
+        "insertions",
+        "steps",
+        "wall_seconds",
+        "particles_mean",
+        "angle_of_repose_deg",
+        "angle_of_repose_err_deg",
+        "roughness_d",
+        "roughness_err_d",
+        "avalanche_count",
+        "avalanche_flow_per_s",
+        "magpile_version",
+    ] {
+        assert!(
+            summary.contains(&format!("\"{key}\":")),
+            "{key} missing:\n{summary}"
+        );
+    }
+    assert_eq!(json_number(&summary, "f"), 2.0);
+    assert_eq!(json_number(&summary, "seed"), 3.0);
+    assert_eq!(json_number(&summary, "steps"), 40.0 * 3000.0);
+    assert!(summary.contains("\"set\": \"b\""));
+    for f in [
+        "config.txt",
+        "counts.csv",
+        "outflow.csv",
+        "avalanches.csv",
+        "final.txt",
+    ] {
+        assert!(dir.join(f).exists(), "{f} missing");
+    }
+    let config = std::fs::read_to_string(dir.join("config.txt")).unwrap();
+    assert!(config.contains("bottom_length_diameters = 10"));
+    assert!(config.contains("insertion_mode = gentle"));
+    // The final snapshot is readable by `surface`.
+    let out = magpile()
+        .arg("surface")
+        .arg(dir.join("final.txt"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn bad_run_options_exit_2() {
+    for args in [
+        &["run", "--f", "-1"][..],
+        &["run", "--set", "d"],
+        &["run", "--param", "nonsense=1"],
+        &["run", "--param", "time_step=0"],
+        &["run", "--insertions", "many"],
+        &["frobnicate"],
+    ] {
+        let out = magpile().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
+    let out = magpile().args(["run", "--list-params"]).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("tangential_viscosity = 0.02"));
+}
