@@ -78,11 +78,14 @@ pub struct Config {
     pub friction_wall: f64,
     /// Viscous coefficient γ_t (kg/s) regularizing Coulomb friction at small slip.
     ///
-    /// Default 0.02 kg/s. Measured with `cargo run --release --example tangential_stability`:
-    /// a settled 600-grain pile at dt = 5 µs stays stable up to γ_t ≈ 0.2 kg/s and explodes
-    /// above (see README, "Choice of γ_t"); 0.02 kg/s keeps a factor-ten margin while the
-    /// viscous branch still reaches the Coulomb limit μ·F_n of a resting grain
-    /// (≈ 1e-5 N) at slips of ~0.5 mm/s, small against the avalanche speeds (~0.1 m/s).
+    /// Default 0.02 kg/s, the largest value without friction *chatter* at dt = 5 µs, measured
+    /// with `cargo run --release --example tangential_stability` (docs/tangential_stability.md):
+    /// in a settled pile no contact's friction force flips sign from one step to the next at
+    /// 0.02, 15 % of the persistent contacts chatter at 0.04 and 72 % at 0.08 (the explicit
+    /// step over-shoots the slip once γ_t·dt·7/m approaches 1; the Coulomb cap bounds the
+    /// force, so the run does not blow up, but friction then no longer holds the contact).
+    /// At 0.02 the viscous branch reaches the Coulomb limit μ·F_n of a resting grain
+    /// (≈ 1e-5 N) at slips of ~0.5 mm/s, small against avalanche speeds (~0.1 m/s).
     pub tangential_viscosity: f64,
     /// Interparticle force ratio f = F_m/(m g) of two mean grains (dimensionless, ≥ 0).
     /// f = 0 switches magnetism off entirely.
