@@ -31,6 +31,9 @@ magpile — 2-D DEM of piles of magnetized grains (Fazekas, Kertész, Wolf, PRE 
 USAGE
   magpile                         quick default: set (a), f = 6, 1000 insertions (~1-2 min)
   magpile run [OPTIONS]           one simulation (paper defaults: set a, f 0, 12000 insertions)
+  magpile sweep --f 0,2,4 --sets a,b --seeds 1,2 --out DIR [--jobs N] [run options]
+                                  one run per combination, N at a time (default: all cores);
+                                  runs with a summary.json already in DIR are skipped
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         None => quick_default(),
         Some("run") => run(&args[1..]),
         Some("surface") => surface(&args[1..]),
+        Some("sweep") => sweep(&args[1..]),
         Some("help" | "--help" | "-h") => {
             print!("{USAGE}");
             Ok(())
@@ -371,6 +375,11 @@ fn run(args: &[String]) -> Result<(), Failure> {
     let Some(opts) = parse_run(args)? else {
         return Ok(());
     };
+    execute(&opts, true)
+}
+
+/// Runs one simulation; `print`: the human-readable summary on stdout.
+fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let cfg = opts.cfg.clone();
     let total_steps = cfg.insertion_count * cfg.insertion_interval + opts.extra_steps;
     let mut world = World::new(cfg.clone())?;
@@ -409,13 +418,121 @@ fn run(args: &[String]) -> Result<(), Failure> {
     }
     let wall = started.elapsed().as_secs_f64();
     observer.analysis_mut().finish();
-    let summary = Summary::new(&opts, &world, &observer, wall, particle_steps);
-    summary.print();
+    let summary = Summary::new(opts, &world, &observer, wall, particle_steps);
+    if print {
+        summary.print();
+    }
     if let Some(dir) = &opts.out {
-        write_outputs(dir, &opts, &world, &observer, &summary)?;
-        println!("results in {}", dir.display());
+        write_outputs(dir, opts, &world, &observer, &summary)?;
+        if print {
+            println!("results in {}", dir.display());
+        }
     }
     Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// sweep
+
+fn sweep(args: &[String]) -> Result<(), Failure> {
+    let mut fs = vec!["0".to_string()];
+    let mut sets = vec!["a".to_string()];
+    let mut seeds = vec!["1".to_string()];
+    let mut passthrough: Vec<String> = Vec::new();
+    let mut out = None;
+    let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let mut it = args.iter();
+    let list = |v: &str| {
+        v.split(',')
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .collect::<Vec<_>>()
+    };
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
+        };
+        match a.as_str() {
+            "--f" => fs = list(&value("--f")?),
+            "--sets" | "--set" => sets = list(&value("--sets")?),
+            "--seeds" | "--seed" => seeds = list(&value("--seeds")?),
+            "--out" => out = Some(PathBuf::from(value("--out")?)),
+            "--jobs" => jobs = parse_num("--jobs", &value("--jobs")?)?,
+            "--insertions" | "--interval" | "--sample-interval" | "--extra-steps" | "--param" => {
+                passthrough.push(a.clone());
+                passthrough.push(value(a)?);
+            }
+            other => return Err(Failure::Usage(format!("unknown sweep option `{other}`"))),
+        }
+    }
+    let out = out.ok_or_else(|| Failure::Usage("sweep needs --out DIR".into()))?;
+    if jobs == 0 {
+        return Err(Failure::Usage("--jobs must be >= 1".into()));
+    }
+    // Parse every run first, so a bad value fails before anything starts.
+    let mut queue = Vec::new();
+    for set in &sets {
+        for f in &fs {
+            for seed in &seeds {
+                let name = format!("f{f}_set{set}_seed{seed}");
+                let dir = out.join(&name);
+                let mut a: Vec<String> =
+                    ["--f", f, "--set", set, "--seed", seed, "--quiet", "--out"]
+                        .iter()
+                        .map(|s| s.to_string())
+                        .collect();
+                a.push(dir.display().to_string());
+                a.extend(passthrough.iter().cloned());
+                let opts = parse_run(&a)?.expect("run options");
+                queue.push((name, dir, opts));
+            }
+        }
+    }
+    let total = queue.len();
+    queue.retain(|(name, dir, _)| {
+        let done = dir.join("summary.json").exists();
+        if done {
+            eprintln!("{name}: finished earlier, skipped");
+        }
+        !done
+    });
+    eprintln!(
+        "sweep: {} runs to do of {total}, {jobs} at a time, into {}",
+        queue.len(),
+        out.display()
+    );
+    let queue = std::sync::Mutex::new(queue);
+    let failures = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..jobs {
+            scope.spawn(|| loop {
+                let Some((name, _dir, opts)) = queue.lock().unwrap().pop() else {
+                    break;
+                };
+                let t = Instant::now();
+                eprintln!("{name}: started");
+                match execute(&opts, false) {
+                    Ok(()) => eprintln!("{name}: done in {:.0} s", t.elapsed().as_secs_f64()),
+                    Err(Failure::Run(m) | Failure::Usage(m) | Failure::Input(m)) => {
+                        eprintln!("{name}: FAILED: {m}");
+                        failures.lock().unwrap().push(name);
+                    }
+                }
+            });
+        }
+    });
+    let failures = failures.into_inner().unwrap();
+    if failures.is_empty() {
+        Ok(())
+    } else {
+        Err(Failure::Run(format!(
+            "{} runs failed: {}",
+            failures.len(),
+            failures.join(", ")
+        )))
+    }
 }
 
 fn progress(world: &World, obs: &PileObserver, total: u64, started: Instant, terminal: bool) {
@@ -749,7 +866,95 @@ fn write_outputs(
         );
     }
     write_file(dir.join("final.txt"), &fin)?;
+    write_file(dir.join("pile.svg"), &pile_svg(world, &snap))?;
     Ok(())
+}
+
+/// The paper's Fig. 1 for the current state: grains (frozen base grey, surface particles of
+/// the top-surface rule black, the rest blue), the fitted surface line (red), and the normal
+/// contact forces as lines between centres whose width follows the force.
+fn pile_svg(world: &World, snap: &Snapshot) -> String {
+    let measured = snap
+        .measure_surface(None, AlphaMode::General, &SurfaceOptions::default())
+        .ok();
+    let surface: std::collections::HashSet<usize> = measured
+        .as_ref()
+        .map(|m| m.surface.iter().copied().collect())
+        .unwrap_or_default();
+    let length = world.bottom_length();
+    let cut = world.config().magnetic_cutoff();
+    let top = snap
+        .disks
+        .iter()
+        .map(|d| d.y + d.radius)
+        .fold(length * 0.3, f64::max);
+    let (x0, x1, y0, y1) = (-0.5e-3, length + cut, -cut.min(top * 0.2), top + 1e-3);
+    let scale = 1200.0 / (x1 - x0);
+    let (w, h) = ((x1 - x0) * scale, (y1 - y0) * scale);
+    let px = |x: f64| (x - x0) * scale;
+    let py = |y: f64| (y1 - y) * scale;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\" viewBox=\"0 0 {w:.1} {h:.1}\">\n\
+         <rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\" stroke-width=\"2\"/>\n\
+         <line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\" stroke-width=\"2\"/>\n",
+        px(0.0), py(0.0), px(length), py(0.0), px(0.0), py(0.0), px(0.0), py(top)
+    );
+    for (i, d) in snap.disks.iter().enumerate() {
+        let fill = if surface.contains(&i) {
+            "black"
+        } else if snap.frozen[i] {
+            "#999999"
+        } else if snap.in_flight[i] {
+            "#f0a000"
+        } else {
+            "#8fb8e8"
+        };
+        let _ = writeln!(
+            s,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.2}\" fill=\"{fill}\" stroke=\"#335\" stroke-width=\"0.4\"/>",
+            px(d.x),
+            py(d.y),
+            d.radius * scale
+        );
+    }
+    let index: std::collections::HashMap<u64, usize> = snap
+        .ids
+        .iter()
+        .enumerate()
+        .map(|(i, &id)| (id, i))
+        .collect();
+    let contacts = world.contacts();
+    let fmax = contacts
+        .iter()
+        .map(|c| c.normal_force)
+        .fold(1e-30, f64::max);
+    for c in contacts {
+        if let (Some(&a), Some(&b)) = (index.get(&c.a), index.get(&c.b)) {
+            let (da, db) = (snap.disks[a], snap.disks[b]);
+            let width = 0.3 + 3.5 * c.normal_force / fmax;
+            let _ = writeln!(
+                s,
+                "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#c02020\" stroke-width=\"{width:.2}\" stroke-linecap=\"round\"/>",
+                px(da.x), py(da.y), px(db.x), py(db.y)
+            );
+        }
+    }
+    if let Some(m) = &measured {
+        let (xa, xb) = (0.0, length);
+        let _ = writeln!(
+            s,
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"red\" stroke-width=\"1.5\" stroke-dasharray=\"8 4\"/>",
+            px(xa), py(m.line.intercept + m.line.slope * xa), px(xb), py(m.line.intercept + m.line.slope * xb)
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{:.0}\" y=\"30\" font-family=\"sans-serif\" font-size=\"22\">f = {}, t = {:.2} s, {} grains, angle of repose {:.1}°, roughness {:.2} D</text>",
+            px(length * 0.35), world.config().force_ratio, world.time(), snap.disks.len(), m.angle_deg, m.roughness_d
+        );
+    }
+    s.push_str("</svg>\n");
+    s
 }
 
 // ---------------------------------------------------------------------------------------
