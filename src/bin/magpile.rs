@@ -16,6 +16,11 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+#[path = "../cli/plot.rs"]
+mod plot;
+#[path = "../cli/report.rs"]
+mod report;
+
 use magpile::measure::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
 use magpile::measure::statistics::average_avalanche_flow;
 use magpile::measure::surface::{
@@ -34,6 +39,8 @@ USAGE
   magpile sweep --f 0,2,4 --sets a,b --seeds 1,2 --out DIR [--jobs N] [run options]
                                   one run per combination, N at a time (default: all cores);
                                   runs with a summary.json already in DIR are skipped
+  magpile report SWEEP_DIR [--out DIR]
+                                  the paper's figures (SVG) and report.md from a sweep
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -64,6 +71,7 @@ fn main() -> ExitCode {
         Some("run") => run(&args[1..]),
         Some("surface") => surface(&args[1..]),
         Some("sweep") => sweep(&args[1..]),
+        Some("report") => report_command(&args[1..]),
         Some("help" | "--help" | "-h") => {
             print!("{USAGE}");
             Ok(())
@@ -428,6 +436,33 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
             println!("results in {}", dir.display());
         }
     }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// report
+
+fn report_command(args: &[String]) -> Result<(), Failure> {
+    let mut out = None;
+    let mut dir = None;
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        match a.as_str() {
+            "--out" => {
+                out =
+                    Some(PathBuf::from(it.next().ok_or_else(|| {
+                        Failure::Usage("--out needs a value".into())
+                    })?))
+            }
+            d if !d.starts_with("--") && dir.is_none() => dir = Some(PathBuf::from(d)),
+            other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
+        }
+    }
+    let dir = dir.ok_or_else(|| Failure::Usage("report needs the sweep folder".into()))?;
+    let out = out.unwrap_or_else(|| dir.join("report"));
+    let command = format!("magpile report {} --out {}", dir.display(), out.display());
+    report::report(&dir, &out, &command).map_err(Failure::Input)?;
+    println!("report in {}", out.join("report.md").display());
     Ok(())
 }
 

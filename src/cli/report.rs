@@ -1,0 +1,633 @@
+//! `magpile report SWEEP_DIR --out DIR`: the paper's figures (SVG) and a markdown report that
+//! puts each of the paper's numbers beside ours, from the run folders a sweep wrote.
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use magpile::measure::avalanches::Avalanche;
+use magpile::measure::statistics::{
+    collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
+    mean_duration_per_size, size_distribution,
+};
+
+use super::plot::{Plot, Series, COLORS};
+
+/// One run of the sweep.
+pub struct Run {
+    pub name: String,
+    pub dir: PathBuf,
+    pub values: BTreeMap<String, String>,
+}
+
+impl Run {
+    pub fn num(&self, k: &str) -> f64 {
+        self.values
+            .get(k)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    }
+    pub fn text(&self, k: &str) -> String {
+        self.values
+            .get(k)
+            .map(|v| v.trim_matches('"').to_string())
+            .unwrap_or_default()
+    }
+
+    /// The avalanches that started in the steady state.
+    pub fn steady_avalanches(&self) -> Vec<Avalanche> {
+        let start = self.num("steady_state_start_step");
+        let Ok(text) = std::fs::read_to_string(self.dir.join("avalanches.csv")) else {
+            return Vec::new();
+        };
+        text.lines()
+            .skip(1)
+            .filter_map(|l| {
+                let c: Vec<&str> = l.split(',').collect();
+                let a = Avalanche {
+                    start_step: c.first()?.parse().ok()?,
+                    end_step: c.get(1)?.parse().ok()?,
+                    size: c.get(2)?.parse().ok()?,
+                    duration_steps: c.get(3)?.parse().ok()?,
+                    duration_s: c.get(4)?.parse().ok()?,
+                };
+                (start.is_finite() && a.start_step as f64 >= start).then_some(a)
+            })
+            .collect()
+    }
+}
+
+/// A flat JSON object of scalars (what `run` writes), as raw value strings.
+pub fn parse_flat_json(text: &str) -> BTreeMap<String, String> {
+    let mut out = BTreeMap::new();
+    for line in text.lines() {
+        let line = line.trim().trim_end_matches(',');
+        if let Some((k, v)) = line.split_once(':') {
+            let k = k.trim().trim_matches('"');
+            if !k.is_empty() && k != "{" {
+                out.insert(k.to_string(), v.trim().to_string());
+            }
+        }
+    }
+    out
+}
+
+pub fn load_runs(dir: &Path) -> Vec<Run> {
+    let mut runs = Vec::new();
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return runs;
+    };
+    for e in entries.flatten() {
+        let p = e.path();
+        if let Ok(text) = std::fs::read_to_string(p.join("summary.json")) {
+            runs.push(Run {
+                name: e.file_name().to_string_lossy().into_owned(),
+                dir: p,
+                values: parse_flat_json(&text),
+            });
+        }
+    }
+    runs.sort_by(|a, b| {
+        (a.text("set"), a.num("f"), a.num("seed"))
+            .partial_cmp(&(b.text("set"), b.num("f"), b.num("seed")))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
+    runs
+}
+
+/// Weighted (1/σ²) least-squares line: (intercept, slope, slope error, intercept error).
+/// Points without a finite positive error get the mean error.
+fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
+    let pts: Vec<_> = points
+        .iter()
+        .copied()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    if pts.len() < 2 {
+        return None;
+    }
+    let good: Vec<f64> = pts
+        .iter()
+        .map(|p| p.2)
+        .filter(|e| e.is_finite() && *e > 0.0)
+        .collect();
+    let fallback = if good.is_empty() {
+        1.0
+    } else {
+        good.iter().sum::<f64>() / good.len() as f64
+    };
+    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, e) in &pts {
+        let e = if e.is_finite() && e > 0.0 {
+            e
+        } else {
+            fallback
+        };
+        let w = 1.0 / (e * e);
+        s += w;
+        sx += w * x;
+        sy += w * y;
+        sxx += w * x * x;
+        sxy += w * x * y;
+    }
+    let det = s * sxx - sx * sx;
+    if det <= 0.0 {
+        return None;
+    }
+    let slope = (s * sxy - sx * sy) / det;
+    let intercept = (sxx * sy - sx * sxy) / det;
+    // Scale the errors by the reduced chi² when the scatter exceeds the error bars.
+    let chi2: f64 = pts
+        .iter()
+        .map(|&(x, y, e)| {
+            let e = if e.is_finite() && e > 0.0 {
+                e
+            } else {
+                fallback
+            };
+            ((y - intercept - slope * x) / e).powi(2)
+        })
+        .sum();
+    let dof = pts.len().saturating_sub(2).max(1) as f64;
+    let scale = (chi2 / dof).max(1.0).sqrt();
+    Some((
+        intercept,
+        slope,
+        (s / det).sqrt() * scale,
+        (sxx / det).sqrt() * scale,
+    ))
+}
+
+fn pm(v: f64, e: f64, digits: usize) -> String {
+    if !v.is_finite() {
+        return "n/a".into();
+    }
+    if e.is_finite() {
+        format!("{v:.digits$} ± {e:.digits$}")
+    } else {
+        format!("{v:.digits$}")
+    }
+}
+
+fn write(path: PathBuf, text: &str) -> Result<(), String> {
+    std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
+}
+
+/// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`.
+fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
+    let mut groups: BTreeMap<i64, Vec<&Run>> = BTreeMap::new();
+    for r in runs {
+        groups
+            .entry((r.num("f") * 1000.0).round() as i64)
+            .or_default()
+            .push(r);
+    }
+    groups
+        .into_iter()
+        .filter_map(|(f, rs)| {
+            let vals: Vec<(f64, f64)> = rs
+                .iter()
+                .map(|r| (r.num(key), r.num(err)))
+                .filter(|v| v.0.is_finite())
+                .collect();
+            if vals.is_empty() {
+                return None;
+            }
+            let n = vals.len() as f64;
+            let mean = vals.iter().map(|v| v.0).sum::<f64>() / n;
+            // Independent seeds: combine the within-run errors.
+            let e = (vals
+                .iter()
+                .map(|v| if v.1.is_finite() { v.1 * v.1 } else { 0.0 })
+                .sum::<f64>())
+            .sqrt()
+                / n;
+            Some((f as f64 / 1000.0, mean, e))
+        })
+        .collect()
+}
+
+pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String> {
+    let runs = load_runs(sweep_dir);
+    if runs.is_empty() {
+        return Err(format!(
+            "no run with a summary.json under {}",
+            sweep_dir.display()
+        ));
+    }
+    std::fs::create_dir_all(out).map_err(|e| format!("cannot create {}: {e}", out.display()))?;
+    let sets: Vec<String> = {
+        let mut s: Vec<String> = runs.iter().map(|r| r.text("set")).collect();
+        s.dedup();
+        s.sort();
+        s.dedup();
+        s
+    };
+    let of_set = |set: &str| {
+        runs.iter()
+            .filter(|r| r.text("set") == set)
+            .collect::<Vec<_>>()
+    };
+    let mut md = String::new();
+    let _ = writeln!(
+        md,
+        "# Reproducing Fazekas, Kertész & Wolf (2005): our numbers beside the paper's\n"
+    );
+    let _ = writeln!(
+        md,
+        "Generated by `{command}` from {} runs in `{}`.\n",
+        runs.len(),
+        sweep_dir.display()
+    );
+
+    // Runs table.
+    let _ = writeln!(md, "## The runs\n");
+    let _ = writeln!(md, "| run | f | set | seed | insertions | steady | particles | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    for r in &runs {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            r.name,
+            r.num("f"),
+            r.text("set"),
+            r.num("seed"),
+            r.num("insertions"),
+            r.text("steady_state_reached"),
+            r.num("particles_mean"),
+            pm(
+                r.num("angle_of_repose_deg"),
+                r.num("angle_of_repose_err_deg"),
+                2
+            ),
+            pm(r.num("roughness_d"), r.num("roughness_err_d"), 3),
+            r.num("avalanche_count"),
+            pm(
+                r.num("avalanche_flow_per_s"),
+                r.num("avalanche_flow_err_per_s"),
+                0
+            ),
+            r.num("wall_seconds"),
+            r.num("ns_per_particle_step"),
+        );
+    }
+
+    let unsteady: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.text("steady_state_reached") != "true")
+        .map(|r| r.name.as_str())
+        .collect();
+    if !unsteady.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Warning:** {} of {} runs did not reach a steady state (the particle count still \
+             drifts): their averages are biased towards the growing pile and their error bars are \
+             underestimated: {}.",
+            unsteady.len(),
+            runs.len(),
+            unsteady.join(", ")
+        );
+    }
+
+    // Fig. 2.
+    let mut angle_plot = Plot {
+        title: "Angle of repose (paper Fig. 2, upper)".into(),
+        x_label: "interparticle force ratio f".into(),
+        y_label: "angle of repose (degrees)".into(),
+        log_x: false,
+        log_y: false,
+        series: Vec::new(),
+    };
+    let mut rough_plot = Plot {
+        title: "Surface roughness (paper Fig. 2, lower)".into(),
+        x_label: "interparticle force ratio f".into(),
+        y_label: "roughness (mean diameters)".into(),
+        log_x: false,
+        log_y: false,
+        series: Vec::new(),
+    };
+    let mut flow_plot = Plot {
+        title: "Average avalanche flow (paper Fig. 5)".into(),
+        x_label: "interparticle force ratio f".into(),
+        y_label: "particles per second".into(),
+        log_x: false,
+        log_y: false,
+        series: Vec::new(),
+    };
+    let _ = writeln!(
+        md,
+        "\n## Angle of repose, roughness and avalanche flow versus f\n"
+    );
+    let _ = writeln!(
+        md,
+        "![angle](fig2_angle.svg) ![roughness](fig2_roughness.svg) ![flow](fig5_flow.svg)\n"
+    );
+    let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
+    let _ = writeln!(md, "|---|---|---|---|");
+    let mut angle_at_0: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+    for (k, set) in sets.iter().enumerate() {
+        let rs = of_set(set);
+        let angle = by_f(&rs, "angle_of_repose_deg", "angle_of_repose_err_deg");
+        let rough = by_f(&rs, "roughness_d", "roughness_err_d");
+        let flow = by_f(&rs, "avalanche_flow_per_s", "avalanche_flow_err_per_s");
+        for (plot, data) in [
+            (&mut angle_plot, &angle),
+            (&mut rough_plot, &rough),
+            (&mut flow_plot, &flow),
+        ] {
+            plot.series.push(Series {
+                label: format!("set ({set})"),
+                points: data.clone(),
+                color: COLORS[k % COLORS.len()],
+                line: true,
+                markers: true,
+            });
+        }
+        if let Some(&(f, a, e)) = angle.first() {
+            if f == 0.0 {
+                angle_at_0.insert(set.clone(), (a, e));
+            }
+        }
+        let verdict = |v: f64, e: f64, target: f64| -> &'static str {
+            if !v.is_finite() {
+                "n/a"
+            } else if (v - target).abs() <= 2.0 * e.max(1e-12) {
+                "yes (within 2σ)"
+            } else {
+                "no"
+            }
+        };
+        if let Some((a0, slope, se, ae)) = weighted_line(&angle) {
+            if set != "c" {
+                let _ = writeln!(
+                    md,
+                    "| angle slope, set ({set}) (deg per unit f) | ≈ 0.5 | {} | {} |",
+                    pm(slope, se, 3),
+                    verdict(slope, se, 0.5)
+                );
+            } else {
+                let _ = writeln!(md, "| angle slope, set ({set}) (deg per unit f) | steeper than (a), (b) | {} | — |", pm(slope, se, 3));
+            }
+            let _ = writeln!(md, "| angle at f = 0 from the fit, set ({set}) (deg) | (a), (b) ≈ 10° below experiment | {} | — |", pm(a0, ae, 2));
+        }
+        if let Some((r0, slope, se, re)) = weighted_line(&rough) {
+            let _ = writeln!(
+                md,
+                "| roughness at f = 0, set ({set}) (D) | ≈ 0.7 | {} | {} |",
+                pm(r0, re, 3),
+                verdict(r0, re, 0.7)
+            );
+            let _ = writeln!(
+                md,
+                "| roughness slope, set ({set}) (D per unit f) | ≈ 0.12 | {} | {} |",
+                pm(slope, se, 4),
+                verdict(slope, se, 0.12)
+            );
+        }
+        let granular: Vec<(f64, f64, f64)> = flow.iter().copied().filter(|p| p.0 < 7.0).collect();
+        if let Some((q0, slope, se, qe)) = weighted_line(&granular) {
+            let _ = writeln!(
+                md,
+                "| avalanche flow at f = 0, set ({set}) (1/s) | ≈ 182 | {} | {} |",
+                pm(q0, qe, 0),
+                verdict(q0, qe, 182.0)
+            );
+            let _ = writeln!(
+                md,
+                "| avalanche flow slope for f < 7, set ({set}) (1/s per unit f) | ≈ 74 | {} | {} |",
+                pm(slope, se, 1),
+                verdict(slope, se, 74.0)
+            );
+        }
+    }
+    if let (Some(a), Some(c)) = (angle_at_0.get("a"), angle_at_0.get("c")) {
+        let d = c.0 - a.0;
+        let e = (a.1 * a.1 + c.1 * c.1).sqrt();
+        let _ = writeln!(
+            md,
+            "| angle (c) − (a) at f = 0 (deg) | ≈ 8 | {} | {} |",
+            pm(d, e, 2),
+            if (d - 8.0).abs() <= 2.0 * e {
+                "yes (within 2σ)"
+            } else {
+                "no"
+            }
+        );
+    }
+    write(out.join("fig2_angle.svg"), &angle_plot.svg())?;
+    write(out.join("fig2_roughness.svg"), &rough_plot.svg())?;
+    write(out.join("fig5_flow.svg"), &flow_plot.svg())?;
+
+    // Avalanche statistics, set (a) (or the first set).
+    let main_set = if sets.iter().any(|s| s == "a") {
+        "a".to_string()
+    } else {
+        sets[0].clone()
+    };
+    let rs = of_set(&main_set);
+    let mut by_force: BTreeMap<i64, Vec<Avalanche>> = BTreeMap::new();
+    for r in &rs {
+        by_force
+            .entry((r.num("f") * 1000.0).round() as i64)
+            .or_default()
+            .extend(r.steady_avalanches());
+    }
+    let _ = writeln!(md, "\n## Avalanche statistics, set ({main_set})\n");
+    let _ = writeln!(
+        md,
+        "![sizes](fig3_sizes.svg) ![durations](fig3_durations.svg)\n"
+    );
+    let _ = writeln!(md, "![scaled sizes](fig6_scaled_sizes.svg) ![scaled durations](fig7_scaled_durations.svg) ![duration vs size](duration_vs_size.svg)\n");
+    let _ = writeln!(md, "| f | avalanches | size fit γ | size x0 | duration fit γ | duration x0 (s) | log-log slope of ⟨τ⟩(s) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let mut sizes_plot = Plot {
+        title: "Avalanche sizes (paper Fig. 3)".into(),
+        x_label: "size s (particles)".into(),
+        y_label: "P(s)".into(),
+        log_x: true,
+        log_y: true,
+        series: Vec::new(),
+    };
+    let mut dur_plot = Plot {
+        title: "Avalanche durations (paper Fig. 3)".into(),
+        x_label: "duration τ (s)".into(),
+        y_label: "P(τ)".into(),
+        log_x: true,
+        log_y: true,
+        series: Vec::new(),
+    };
+    let mut scaled_s = Plot {
+        title: "Scaled sizes, 1 < f < 7 (paper Fig. 6)".into(),
+        x_label: "s / f".into(),
+        y_label: "f · P(s)".into(),
+        log_x: true,
+        log_y: true,
+        series: Vec::new(),
+    };
+    let mut scaled_t = Plot {
+        title: "Scaled durations, 7 < f < 25 (paper Fig. 7)".into(),
+        x_label: "τ / f^1/2 (s)".into(),
+        y_label: "f^1/2 · P(τ)".into(),
+        log_x: true,
+        log_y: true,
+        series: Vec::new(),
+    };
+    let mut dvs = Plot {
+        title: "Mean duration versus size".into(),
+        x_label: "size s (particles)".into(),
+        y_label: "⟨τ⟩ (s)".into(),
+        log_x: true,
+        log_y: true,
+        series: Vec::new(),
+    };
+    let mut gamma0 = None;
+    for (k, (fk, av)) in by_force.iter().enumerate() {
+        let f = *fk as f64 / 1000.0;
+        let color = COLORS[k % COLORS.len()];
+        let sh = size_distribution(av, 5.0).ok();
+        let th = duration_distribution(av, 5.0).ok();
+        let sfit = sh
+            .as_ref()
+            .and_then(|h| fit_stretched_exponential_histogram(h).ok());
+        let tfit = th
+            .as_ref()
+            .and_then(|h| fit_stretched_exponential_histogram(h).ok());
+        let md_size = mean_duration_per_size(av);
+        let loglog: Vec<(f64, f64, f64)> = md_size
+            .iter()
+            .filter(|m| m.size >= 2 && m.mean_duration_s > 0.0)
+            .map(|m| (m.size as f64, m.mean_duration_s, m.std_error_s))
+            .collect();
+        let exponent = {
+            let pts: Vec<(f64, f64, f64)> = loglog
+                .iter()
+                .map(|&(s, t, e)| (s.ln(), t.ln(), if e > 0.0 { e / t } else { f64::NAN }))
+                .collect();
+            // τ ∝ s^slope: slope 1 means s ∝ τ, 1/2 means s ∝ τ².
+            weighted_line(&pts).map(|l| (l.1, l.2))
+        };
+        if f == 0.0 {
+            gamma0 = sfit.as_ref().map(|x| (x.gamma, x.gamma_error));
+        }
+        let _ = writeln!(
+            md,
+            "| {f} | {} | {} | {} | {} | {} | {} |",
+            av.len(),
+            sfit.as_ref()
+                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
+            sfit.as_ref()
+                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 1)),
+            tfit.as_ref()
+                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
+            tfit.as_ref()
+                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 4)),
+            exponent.map_or("n/a".into(), |(s, e)| pm(s, e, 2)),
+        );
+        let pts = |h: &magpile::measure::statistics::Histogram| -> Vec<(f64, f64, f64)> {
+            h.bins
+                .iter()
+                .filter(|b| b.count > 0)
+                .map(|b| (b.centre, b.density, b.density_error))
+                .collect()
+        };
+        if let Some(h) = &sh {
+            sizes_plot.series.push(Series {
+                label: format!("f = {f}"),
+                points: pts(h),
+                color,
+                line: false,
+                markers: true,
+            });
+            if f > 1.0 && f < 7.0 {
+                if let Ok(c) = collapse_sizes(h, f) {
+                    scaled_s.series.push(Series {
+                        label: format!("f = {f}"),
+                        points: c
+                            .iter()
+                            .filter(|p| p.count > 0)
+                            .map(|p| (p.x, p.density, p.density_error))
+                            .collect(),
+                        color,
+                        line: false,
+                        markers: true,
+                    });
+                }
+            }
+        }
+        if let Some(h) = &th {
+            dur_plot.series.push(Series {
+                label: format!("f = {f}"),
+                points: pts(h),
+                color,
+                line: false,
+                markers: true,
+            });
+            if f > 7.0 && f < 25.0 + 1e-9 {
+                if let Ok(c) = collapse_durations(h, f) {
+                    scaled_t.series.push(Series {
+                        label: format!("f = {f}"),
+                        points: c
+                            .iter()
+                            .filter(|p| p.count > 0)
+                            .map(|p| (p.x, p.density, p.density_error))
+                            .collect(),
+                        color,
+                        line: false,
+                        markers: true,
+                    });
+                }
+            }
+        }
+        if f == 0.0 {
+            for (plot, fit, h) in [(&mut sizes_plot, &sfit, &sh), (&mut dur_plot, &tfit, &th)] {
+                if let (Some(fit), Some(h)) = (fit, h) {
+                    let curve = h
+                        .bins
+                        .iter()
+                        .map(|b| {
+                            (
+                                b.centre,
+                                fit.p0 * (-(b.centre / fit.x0).powf(fit.gamma)).exp(),
+                                0.0,
+                            )
+                        })
+                        .collect();
+                    plot.series.push(Series {
+                        label: format!("fit γ = {:.2}", fit.gamma),
+                        points: curve,
+                        color: "black",
+                        line: true,
+                        markers: false,
+                    });
+                }
+            }
+        }
+        dvs.series.push(Series {
+            label: format!("f = {f}"),
+            points: loglog,
+            color,
+            line: false,
+            markers: true,
+        });
+    }
+    let _ = writeln!(md);
+    let _ = writeln!(md, "| quantity | paper | ours |");
+    let _ = writeln!(md, "|---|---|---|");
+    let _ = writeln!(
+        md,
+        "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} |",
+        gamma0.map_or("n/a".into(), |(g, e)| pm(g, e, 3))
+    );
+    let _ = writeln!(md, "| regime transition f_c | ≈ 7 (s ∝ τ below, s ∝ τ² above) | see the log-log slope column: 1 ⇔ s ∝ τ, 0.5 ⇔ s ∝ τ² |");
+    for (name, plot) in [
+        ("fig3_sizes.svg", &sizes_plot),
+        ("fig3_durations.svg", &dur_plot),
+        ("fig6_scaled_sizes.svg", &scaled_s),
+        ("fig7_scaled_durations.svg", &scaled_t),
+        ("duration_vs_size.svg", &dvs),
+    ] {
+        write(out.join(name), &plot.svg())?;
+    }
+    write(out.join("report.md"), &md)?;
+    Ok(())
+}
