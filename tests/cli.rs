@@ -74,6 +74,70 @@ fn surface_of_a_known_heap() {
     assert!(out.status.success());
 }
 
+fn json_list(json: &str, key: &str) -> Vec<u64> {
+    let i = json.find(&format!("\"{key}\": [")).unwrap();
+    let rest = &json[i + key.len() + 5..];
+    rest[..rest.find(']').unwrap()]
+        .split(',')
+        .filter_map(|v| v.trim().parse().ok())
+        .collect()
+}
+
+#[test]
+fn a_lammps_dump_gives_the_same_analysis_as_plain_columns() {
+    let dir = tmp("dump");
+    let rows: Vec<Vec<f64>> = heap(22.0)
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .map(|l| l.split_whitespace().map(|v| v.parse().unwrap()).collect())
+        .collect();
+    let mut plain = String::new();
+    let mut dump = format!(
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n1\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n\
+         ITEM: ATOMS id type x y z radius\n1 1 0.5 0.5 0 0.0004\n\
+         ITEM: TIMESTEP\n1000\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS pp pp pp\n0 1\n0 1\n0 1\n\
+         ITEM: ATOMS id type x y z radius vx\n",
+        rows.len()
+    );
+    for (i, r) in rows.iter().enumerate() {
+        plain += &format!("{:e} {:e} {:e}\n", r[0], r[1], r[2]);
+        dump += &format!("{} 1 {:e} {:e} 0 {:e} 0.0\n", i + 1, r[0], r[1], r[2]);
+    }
+    std::fs::write(dir.join("plain.txt"), plain).unwrap();
+    std::fs::write(dir.join("dump.lammpstrj"), dump).unwrap();
+    let run = |f: &str| {
+        let out = magpile().arg("surface").arg(dir.join(f)).output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        String::from_utf8(out.stdout).unwrap()
+    };
+    let (a, b) = (run("plain.txt"), run("dump.lammpstrj"));
+    // The last snapshot of the dump is the heap: identical analysis.
+    assert_eq!(a, b);
+    let boundary = json_list(&a, "boundary");
+    let surface = json_list(&a, "surface");
+    assert!(
+        boundary.windows(2).all(|w| w[0] < w[1]),
+        "boundary ascending"
+    );
+    assert!(surface.windows(2).all(|w| w[0] < w[1]), "surface ascending");
+    assert!(surface.iter().all(|i| boundary.contains(i)));
+    // A truncated dump names the line.
+    let bad =
+        "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n3\nITEM: ATOMS id x y radius\n1 0 0 1e-3\n";
+    std::fs::write(dir.join("bad.dump"), bad).unwrap();
+    let out = magpile()
+        .arg("surface")
+        .arg(dir.join("bad.dump"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("file ends after 1 of 3 atoms"));
+}
+
 #[test]
 fn malformed_snapshots_exit_2_naming_the_line() {
     let dir = tmp("bad");

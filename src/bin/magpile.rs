@@ -1000,6 +1000,9 @@ fn pile_svg(world: &World, snap: &Snapshot) -> String {
 fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> {
     let text = std::fs::read_to_string(path)
         .map_err(|e| Failure::Input(format!("cannot read {path}: {e}")))?;
+    if text.trim_start().starts_with("ITEM:") {
+        return read_lammps_dump(path, &text).map(|d| (d, None));
+    }
     let mut disks = Vec::new();
     let mut frozen = Vec::new();
     let mut has_frozen = None;
@@ -1052,6 +1055,89 @@ fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> 
         return Err(Failure::Input(format!("{path}: no disks")));
     }
     Ok((disks, has_frozen.unwrap_or(false).then_some(frozen)))
+}
+
+/// A LAMMPS (or LIGGGHTS) text dump: `ITEM: ATOMS` with columns `x`/`xu`, `y`/`yu` and
+/// `radius` (or `diameter`). With several snapshots in the file, the last one is used.
+fn read_lammps_dump(path: &str, text: &str) -> Result<Vec<Disk>, Failure> {
+    let lines: Vec<&str> = text.lines().collect();
+    let bad = |i: usize, why: String| {
+        Failure::Input(format!(
+            "{path}:{}: {why}: `{}`",
+            i + 1,
+            lines.get(i).unwrap_or(&"").trim()
+        ))
+    };
+    let mut last = None;
+    let mut i = 0;
+    while i < lines.len() {
+        let l = lines[i].trim();
+        if l == "ITEM: NUMBER OF ATOMS" {
+            let n: usize = lines
+                .get(i + 1)
+                .and_then(|v| v.trim().parse().ok())
+                .ok_or_else(|| bad(i + 1, "expected the number of atoms".into()))?;
+            // Find the ATOMS header of this snapshot.
+            let mut j = i + 2;
+            while j < lines.len() && !lines[j].trim_start().starts_with("ITEM: ATOMS") {
+                j += 1;
+            }
+            if j == lines.len() {
+                return Err(bad(
+                    i,
+                    "no `ITEM: ATOMS` line after the number of atoms".into(),
+                ));
+            }
+            let cols: Vec<&str> = lines[j].trim()["ITEM: ATOMS".len()..]
+                .split_whitespace()
+                .collect();
+            let find = |names: &[&str]| cols.iter().position(|c| names.contains(c));
+            let cx = find(&["x", "xu"]).ok_or_else(|| bad(j, "no x column".into()))?;
+            let cy = find(&["y", "yu"]).ok_or_else(|| bad(j, "no y column".into()))?;
+            let (cr, half) = match (find(&["radius"]), find(&["diameter"])) {
+                (Some(c), _) => (c, false),
+                (None, Some(c)) => (c, true),
+                _ => return Err(bad(j, "no radius or diameter column".into())),
+            };
+            let mut disks = Vec::with_capacity(n);
+            for k in 0..n {
+                let row = j + 1 + k;
+                let line = lines
+                    .get(row)
+                    .ok_or_else(|| bad(row, format!("file ends after {k} of {n} atoms")))?;
+                let v: Vec<&str> = line.split_whitespace().collect();
+                let get = |c: usize, name: &str| -> Result<f64, Failure> {
+                    let x: f64 = v.get(c).and_then(|s| s.parse().ok()).ok_or_else(|| {
+                        bad(row, format!("column {name} is missing or not a number"))
+                    })?;
+                    if x.is_finite() {
+                        Ok(x)
+                    } else {
+                        Err(bad(row, format!("column {name} is not finite")))
+                    }
+                };
+                let r = get(cr, "radius")? * if half { 0.5 } else { 1.0 };
+                if r <= 0.0 {
+                    return Err(bad(row, "radius must be > 0".into()));
+                }
+                disks.push(Disk {
+                    x: get(cx, "x")?,
+                    y: get(cy, "y")?,
+                    radius: r,
+                });
+            }
+            i = j + 1 + n;
+            last = Some(disks);
+            continue;
+        }
+        i += 1;
+    }
+    match last {
+        Some(d) if !d.is_empty() => Ok(d),
+        _ => Err(Failure::Input(format!(
+            "{path}: a LAMMPS dump without atoms"
+        ))),
+    }
 }
 
 fn surface(args: &[String]) -> Result<(), Failure> {
@@ -1145,7 +1231,9 @@ fn surface(args: &[String]) -> Result<(), Failure> {
     );
     match &measured {
         Ok(m) => {
-            o.insert("surface", format!("[{}]", list(&m.surface)));
+            let mut ascending = m.surface.clone();
+            ascending.sort_unstable();
+            o.insert("surface", format!("[{}]", list(&ascending)));
             o.insert("angle_deg", Json::Num(m.angle_deg).render());
             o.insert("roughness_d", Json::Num(m.roughness_d).render());
             o.insert("error", "null".into());
