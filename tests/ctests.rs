@@ -145,6 +145,33 @@ fn c_api_error_model() {
     assert!(run(&exe).contains("test_api: all checks passed"));
 }
 
+/// The error paths of the C API under valgrind's memcheck: no invalid read or write, no leak
+/// (every handle freed, nothing the caller must free). Skipped with a message when valgrind is
+/// not installed (`.ci/run` installs it).
+#[test]
+fn c_api_error_model_is_clean_under_valgrind() {
+    if Command::new("valgrind").arg("--version").output().is_err() {
+        eprintln!("valgrind not installed: skipping the memcheck leg");
+        return;
+    }
+    let exe = build_c(
+        "test_api_vg",
+        &["ctests/test_api.c"],
+        false,
+        &["-std=c99", "-g"],
+    );
+    let mut cmd = Command::new("valgrind");
+    cmd.args([
+        "--error-exitcode=99",
+        "--leak-check=full",
+        "--errors-for-leak-kinds=definite,indirect",
+        "-q",
+    ])
+    .arg(&exe);
+    let out = run_checked(cmd, "test_api under valgrind");
+    assert!(out.contains("test_api: all checks passed"));
+}
+
 #[test]
 fn c_collisions_match_hertz() {
     let exe = build_c(
