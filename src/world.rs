@@ -263,6 +263,63 @@ impl World {
         Ok(self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter))
     }
 
+    /// Builds a world from a snapshot of grains, e.g. one taken with [`World::particles`] or
+    /// read from a file, so that a run can restart from a settled pile.
+    ///
+    /// Unlike [`World::add_particle`], grains may overlap each other and the walls (a settled
+    /// pile has small Hertz overlaps) and may be frozen on the sticky bottom; `fx`, `fy` are
+    /// ignored (forces are recomputed by the first step). The velocities are taken as the
+    /// time-centred v(t) that [`World::particles`] reports, so a moving grain gets a half kick
+    /// first, like a grain added by [`World::add_particle`]; a frozen grain's velocities are
+    /// ignored (it is at rest). Ids are kept (they must be distinct and below
+    /// [`WALL_BOTTOM`]); new grains get ids above the largest one. The step counter, the
+    /// insertion schedule and the random generator start afresh from `config`, as in
+    /// [`World::new`]. Fails on a non-finite value, a non-positive diameter or a repeated id.
+    pub fn from_snapshot(config: Config, grains: &[ParticleState]) -> Result<World> {
+        let mut world = World::new(config)?;
+        let mut ids: Vec<ParticleId> = grains.iter().map(|g| g.id).collect();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::InvalidArgument(format!(
+                "grain id {} appears twice in the snapshot",
+                w[0]
+            )));
+        }
+        if ids.last().is_some_and(|&id| id >= WALL_BOTTOM) {
+            return Err(Error::InvalidArgument(
+                "grain ids must be below WALL_BOTTOM".into(),
+            ));
+        }
+        for g in grains {
+            for (name, v) in [
+                ("x", g.x),
+                ("y", g.y),
+                ("vx", g.vx),
+                ("vy", g.vy),
+                ("omega", g.omega),
+            ] {
+                require_finite(name, v)?;
+            }
+            require_positive("diameter", g.diameter)?;
+            if g.diameter > 1.0 {
+                return Err(Error::InvalidArgument(format!(
+                    "diameter {} m is not a grain",
+                    g.diameter
+                )));
+            }
+        }
+        for g in grains {
+            world.next_id = g.id;
+            world.push_grain(g.x, g.y, g.vx, g.vy, g.omega, g.diameter);
+            if g.frozen {
+                let i = world.p.len() - 1;
+                world.p.freeze(i);
+            }
+        }
+        world.next_id = ids.last().map_or(0, |&id| id + 1);
+        Ok(world)
+    }
+
     fn push_grain(
         &mut self,
         x: f64,
