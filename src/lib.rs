@@ -21,6 +21,7 @@ pub mod ffi;
 mod insertion;
 mod integrator;
 pub mod interactions;
+mod kernels;
 pub mod measure;
 mod neighbors;
 mod particles;

@@ -5,6 +5,14 @@
 //! itself and four of its eight neighbours (a half stencil), so every pair is seen exactly
 //! once, in an order fixed by the positions alone (deterministic). Building costs O(n + cells)
 //! with a counting sort; the search costs O(n) at fixed density.
+//!
+//! The step loop does not search every step: a [`PairList`] (Verlet list) keeps the pairs
+//! closer than the interaction range plus a *skin*, found with the grid, and is rebuilt only
+//! when some grain has moved more than half the skin since the last build (or when grains were
+//! added, removed or frozen). Two grains that each moved less than skin/2 cannot have closed a
+//! gap wider than the skin, so the list always holds every pair within range; the force loops
+//! test the exact range on each listed pair, so the physics is the same as a search every
+//! step.
 
 /// A grid over the bounding box of the grains.
 #[derive(Clone, Debug, Default)]
@@ -124,6 +132,140 @@ impl CellGrid {
                 }
             }
         }
+    }
+}
+
+/// A Verlet list: the pairs (i, j) of a grid search with range + skin, kept while no grain
+/// has moved more than half the skin.
+#[derive(Clone, Debug, Default)]
+pub struct PairList {
+    /// First grain of each pair.
+    pub first: Vec<u32>,
+    /// Second grain of each pair.
+    pub second: Vec<u32>,
+    x_ref: Vec<f64>,
+    y_ref: Vec<f64>,
+    valid: bool,
+    grid: CellGrid,
+    /// The pairs of grain i (as first) are `row_start[i]..row_start[i + 1]`.
+    pub row_start: Vec<u32>,
+    /// Number of rebuilds so far (diagnostics).
+    pub rebuilds: u64,
+    /// Scratch of the counting sort.
+    count: Vec<u32>,
+    tmp_first: Vec<u32>,
+    tmp_second: Vec<u32>,
+}
+
+impl PairList {
+    /// Forces a rebuild at the next [`PairList::update`] (grains added, removed or frozen).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Whether some grain moved by `half_skin` (m) or more since the last build.
+    fn stale(&self, x: &[f64], y: &[f64], half_skin: f64) -> bool {
+        if !self.valid || x.len() != self.x_ref.len() {
+            return true;
+        }
+        let limit = half_skin * half_skin;
+        let mut worst = 0.0f64;
+        for i in 0..x.len() {
+            let (dx, dy) = (x[i] - self.x_ref[i], y[i] - self.y_ref[i]);
+            worst = worst.max(dx * dx + dy * dy);
+        }
+        // (A NaN position is not seen here: `max` skips it; the integrator reports it.)
+        worst >= limit
+    }
+
+    /// Sorts the pairs (i < j) by i, then j: a canonical order that depends on the set of pairs
+    /// alone, not on the cell size or the skin, so the force sums (and the trajectory bits) do
+    /// not change when the list parameters are tuned. Two stable counting sorts, O(pairs + n);
+    /// it also makes the loops walk the grain arrays forwards.
+    fn sort(&mut self, n: usize) {
+        let len = self.first.len();
+        self.tmp_first.resize(len, 0);
+        self.tmp_second.resize(len, 0);
+        // By the second index, then (stably) by the first.
+        counting_sort(
+            n,
+            &mut self.count,
+            (&self.second, &self.first),
+            (&mut self.tmp_second, &mut self.tmp_first),
+        );
+        counting_sort(
+            n,
+            &mut self.count,
+            (&self.tmp_first, &self.tmp_second),
+            (&mut self.first, &mut self.second),
+        );
+        self.row_start.clear();
+        self.row_start.resize(n + 1, 0);
+        for &i in &self.first {
+            self.row_start[i as usize + 1] += 1;
+        }
+        for i in 0..n {
+            self.row_start[i + 1] += self.row_start[i];
+        }
+    }
+
+    /// Rebuilds the list if needed: keeps every candidate pair of a grid with cells of at
+    /// least `cell` (m) for which `keep(i, j, r2)` holds (r2 the squared distance, m²).
+    /// `cell` must cover the largest kept distance; `skin` (m) is the margin that `keep`
+    /// adds to the interaction range. Returns whether it rebuilt.
+    pub fn update(
+        &mut self,
+        x: &[f64],
+        y: &[f64],
+        cell: f64,
+        skin: f64,
+        mut keep: impl FnMut(usize, usize, f64) -> bool,
+    ) -> bool {
+        if !self.stale(x, y, 0.5 * skin) {
+            return false;
+        }
+        self.first.clear();
+        self.second.clear();
+        self.grid.build(x, y, cell);
+        let (first, second) = (&mut self.first, &mut self.second);
+        self.grid.for_each_candidate_pair(|i, j| {
+            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+            if keep(i, j, dx * dx + dy * dy) {
+                first.push(i.min(j) as u32);
+                second.push(i.max(j) as u32);
+            }
+        });
+        self.sort(x.len());
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(x);
+        self.y_ref.clear();
+        self.y_ref.extend_from_slice(y);
+        self.valid = true;
+        self.rebuilds += 1;
+        true
+    }
+}
+
+/// Stable counting sort of the pairs (`key[k]`, `other[k]`) by key (< `n`) into `out`.
+fn counting_sort(
+    n: usize,
+    count: &mut Vec<u32>,
+    (key, other): (&[u32], &[u32]),
+    (out_key, out_other): (&mut [u32], &mut [u32]),
+) {
+    count.clear();
+    count.resize(n + 1, 0);
+    for &k in key {
+        count[k as usize + 1] += 1;
+    }
+    for c in 0..n {
+        count[c + 1] += count[c];
+    }
+    for (&k, &o) in key.iter().zip(other) {
+        let slot = &mut count[k as usize];
+        out_key[*slot as usize] = k;
+        out_other[*slot as usize] = o;
+        *slot += 1;
     }
 }
 

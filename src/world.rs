@@ -19,7 +19,8 @@ use crate::error::{require_finite, require_positive, Error, Result};
 use crate::insertion::{self, InsertionStats, PendingGrain};
 use crate::integrator::leapfrog_step;
 use crate::interactions::{dipole, friction, hertz, side_walls, walls};
-use crate::neighbors::CellGrid;
+use crate::kernels;
+use crate::neighbors::{CellGrid, PairList};
 use crate::particles::{NewGrain, ParticleId, Particles};
 use crate::rng::Rng;
 
@@ -127,6 +128,12 @@ struct Derived {
     magnetization: f64,
 }
 
+/// Verlet skin of the contact list, in mean diameters: the list is rebuilt when a grain has
+/// moved half of it (0.1 mm for the paper's grains).
+const CONTACT_SKIN_DIAMETERS: f64 = 0.25;
+/// Verlet skin of the dipole list, in mean diameters.
+const DIPOLE_SKIN_DIAMETERS: f64 = 0.5;
+
 /// A simulation.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -143,8 +150,12 @@ pub struct World {
     insertion: InsertionStats,
     next_insertion_step: u64,
     pending: Option<PendingGrain>,
-    contact_grid: CellGrid,
-    dipole_grid: CellGrid,
+    /// Grain pairs closer than R_i + R_j + contact skin, frozen–frozen pairs left out.
+    contact_list: PairList,
+    /// Hertz stiffness of each pair of `contact_list`.
+    contact_stiffness: Vec<f64>,
+    /// Grain pairs closer than the cutoff + dipole skin, frozen–frozen pairs left out.
+    dipole_list: PairList,
     failure: Option<Error>,
 }
 
@@ -174,8 +185,9 @@ impl World {
             insertion: InsertionStats::default(),
             next_insertion_step: 0,
             pending: None,
-            contact_grid: CellGrid::default(),
-            dipole_grid: CellGrid::default(),
+            contact_list: PairList::default(),
+            contact_stiffness: Vec::new(),
+            dipole_list: PairList::default(),
             failure: None,
         };
         world.set_force_ratio(world.cfg.force_ratio)?;
@@ -334,6 +346,7 @@ impl World {
         let r = 0.5 * diameter;
         self.max_radius = self.max_radius.max(r);
         let moment = dipole::scaled_moment(dipole::dipole_moment(self.d.magnetization, diameter));
+        self.invalidate_pair_lists();
         self.p.push(NewGrain {
             id,
             x,
@@ -346,6 +359,13 @@ impl World {
             moment,
         });
         id
+    }
+
+    /// The grain indices changed (added, removed) or a grain froze: the pair lists must be
+    /// rebuilt before the next force evaluation.
+    fn invalidate_pair_lists(&mut self) {
+        self.contact_list.invalidate();
+        self.dipole_list.invalidate();
     }
 
     /// Advances `steps` steps. On numerical instability the world stops at the offending step,
@@ -390,7 +410,10 @@ impl World {
         self.step += 1;
         if self.cfg.bottom == BottomMode::Sticky {
             for i in 0..self.p.len() {
-                if !self.p.is_frozen(i)
+                // The distance to the bottom segment is at least |y|: a grain higher than its
+                // radius cannot touch it (the cheap test first).
+                if self.p.y[i] <= self.p.radius[i]
+                    && !self.p.is_frozen(i)
                     && walls::touches_bottom(
                         self.p.x[i],
                         self.p.y[i],
@@ -399,6 +422,7 @@ impl World {
                     )
                 {
                     self.p.freeze(i);
+                    self.invalidate_pair_lists();
                 }
             }
         }
@@ -426,6 +450,7 @@ impl World {
                 });
                 self.outflow_total += 1;
                 self.p.swap_remove(i);
+                self.invalidate_pair_lists();
             } else {
                 i += 1;
             }
@@ -476,22 +501,43 @@ impl World {
         );
         let mut worst: Option<(usize, usize, f64)> = None;
 
-        // Grain–grain contacts.
-        self.contact_grid.build(&p.x, &p.y, 2.0 * self.max_radius);
+        // Grain–grain contacts, from the Verlet list (rebuilt only when needed).
+        let skin = CONTACT_SKIN_DIAMETERS * self.cfg.mean_diameter();
+        {
+            let (x, y, radius, mobility) = (&p.x, &p.y, &p.radius, &p.mobility);
+            let rebuilt =
+                self.contact_list
+                    .update(x, y, 2.0 * self.max_radius + skin, skin, |i, j, r2| {
+                        let reach = radius[i] + radius[j] + skin;
+                        r2 < reach * reach && (mobility[i] != 0.0 || mobility[j] != 0.0)
+                    });
+            if rebuilt {
+                // Hertz stiffness k = (4/3)E*·√R* of each listed pair, fixed by the radii.
+                let list = &self.contact_list;
+                self.contact_stiffness.clear();
+                self.contact_stiffness
+                    .extend(list.first.iter().zip(&list.second).map(|(&i, &j)| {
+                        let (ri, rj) = (radius[i as usize], radius[j as usize]);
+                        d.k_particle * (ri * rj / (ri + rj)).sqrt()
+                    }));
+            }
+        }
         let contacts = &mut self.contacts;
-        self.contact_grid.for_each_candidate_pair(|i, j| {
+        let list = &self.contact_list;
+        let pairs = list.first.iter().zip(&list.second);
+        for ((&i, &j), &k) in pairs.zip(&self.contact_stiffness) {
+            let (i, j) = (i as usize, j as usize);
             let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
             let reach = p.radius[i] + p.radius[j];
             let r2 = dx * dx + dy * dy;
-            if r2 >= reach * reach || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
-                return;
+            if r2 >= reach * reach {
+                continue;
             }
             let r = r2.sqrt();
             let overlap = reach - r;
-            let (nx, ny) = (dx / r, dy / r);
+            let inv_r = 1.0 / r;
+            let (nx, ny) = (dx * inv_r, dy * inv_r);
             let (dvx, dvy) = (p.vx_est[j] - p.vx_est[i], p.vy_est[j] - p.vy_est[i]);
-            let r_eff = p.radius[i] * p.radius[j] / reach;
-            let k = d.k_particle * r_eff.sqrt();
             let normal = hertz::normal_force(k, d.damping, overlap, -(dvx * nx + dvy * ny));
             // Lever arms from each centre to the contact point, which sits in the middle of the
             // overlap: a_i + a_j = r, so friction conserves angular momentum exactly.
@@ -514,11 +560,15 @@ impl World {
                 normal_force: normal,
                 tangential_force: ft,
             });
-            let depth = overlap / p.radius[i].min(p.radius[j]);
-            if worst.is_none_or(|w| depth > w.2) {
-                worst = Some((i, j, depth));
+            // Only overlaps near the 0.5 limit below matter; the division waits for them.
+            let r_min = p.radius[i].min(p.radius[j]);
+            if overlap > 0.4 * r_min {
+                let depth = overlap / r_min;
+                if worst.is_none_or(|w| depth > w.2) {
+                    worst = Some((i, j, depth));
+                }
             }
-        });
+        }
         if let Some((i, j, depth)) = worst {
             if depth > 0.5 {
                 return Err(Error::Unstable(format!(
@@ -536,6 +586,11 @@ impl World {
                 continue;
             }
             let r = p.radius[i];
+            // Cheap pre-test: a wall can only touch a grain whose centre is closer than r to
+            // its line (x = 0, y = 0); most grains are far from both.
+            if !((self.cfg.left_wall && p.x[i] < r) || (bottom_elastic && p.y[i] < r)) {
+                continue;
+            }
             let mut surfaces = [None, None];
             if self.cfg.left_wall {
                 surfaces[0] = Some((walls::left_wall_contact(p.x[i], r), WALL_LEFT));
@@ -584,19 +639,24 @@ impl World {
         // Dipoles: skipped entirely at f = 0.
         if self.cfg.force_ratio > 0.0 {
             let cut2 = d.cutoff * d.cutoff;
-            self.dipole_grid.build(&p.x, &p.y, d.cutoff);
-            self.dipole_grid.for_each_candidate_pair(|i, j| {
-                let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-                let r2 = dx * dx + dy * dy;
-                if r2 >= cut2 || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
-                    return;
-                }
-                let (fx, fy) = dipole::pair_force_scaled(dx, dy, r2, p.moment[i] * p.moment[j]);
-                p.fx[j] += fx;
-                p.fy[j] += fy;
-                p.fx[i] -= fx;
-                p.fy[i] -= fy;
-            });
+            let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
+            let reach2 = (d.cutoff + skin) * (d.cutoff + skin);
+            let mobility = &p.mobility;
+            self.dipole_list
+                .update(&p.x, &p.y, d.cutoff + skin, skin, |i, j, r2| {
+                    r2 < reach2 && (mobility[i] != 0.0 || mobility[j] != 0.0)
+                });
+            let list = &self.dipole_list;
+            kernels::dipole_forces(
+                &list.row_start,
+                &list.second,
+                &p.x,
+                &p.y,
+                &p.moment,
+                cut2,
+                &mut p.fx,
+                &mut p.fy,
+            );
         }
 
         // Side walls: skipped at eta = 0.
