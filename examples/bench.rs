@@ -183,6 +183,13 @@ fn run(f: f64, grains: &[ParticleState], steps: u64) -> Run {
         pair_steps += pairs * n;
         done += n;
     }
+    if std::env::var_os("MAGPILE_BENCH_LISTS").is_some() {
+        let [rc, rd, lc, ld] = w.pair_list_stats();
+        eprintln!(
+            "f = {f}: {steps} steps, contact list rebuilt {rc} times ({lc} pairs), dipole list \
+             {rd} times ({ld} pairs)"
+        );
+    }
     Run {
         grains: grains.len(),
         ns_per_particle_step: seconds * 1e9 / particle_steps as f64,

@@ -844,6 +844,18 @@ impl World {
         e
     }
 
+    /// How often the contact and dipole pair lists were rebuilt, and their current lengths
+    /// (diagnostics for the benchmark; not part of the stable API).
+    #[doc(hidden)]
+    pub fn pair_list_stats(&self) -> [u64; 4] {
+        [
+            self.contact_list.rebuilds,
+            self.dipole_list.rebuilds,
+            self.contact_list.second.len() as u64,
+            self.dipole_list.second.len() as u64,
+        ]
+    }
+
     /// Mean diameter D̄ (m) of the configuration.
     pub fn mean_diameter(&self) -> f64 {
         self.cfg.mean_diameter()

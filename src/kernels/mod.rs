@@ -9,30 +9,54 @@
 
 use crate::interactions::dipole;
 
-/// Pairs of one grain processed per block: small enough that the scratch stays in L1.
-const BLOCK: usize = 128;
+/// Longest piece of one grain's row evaluated at once.
+const SEGMENT: usize = 128;
+/// Entries of a block: several padded segments, evaluated in one vector loop.
+const BLOCK: usize = 512;
 /// Fixed number of partial sums of a grain's own force (a multiple of every vector width).
 const LANES: usize = 8;
 
-/// Scratch of one block of a grain's dipole pairs.
+/// The list and the per-grain arrays the block gathers from: `second`, x, y, q.
+type Grains<'a> = (&'a [u32], &'a [f64], &'a [f64], &'a [f64]);
+
+/// Most segments in a block (each takes at least one lane group).
+const SEGMENTS: usize = BLOCK / LANES;
+
+/// Scratch of one block of dipole pairs.
 struct DipoleBlock {
     dx: [f64; BLOCK],
     dy: [f64; BLOCK],
-    qj: [f64; BLOCK],
+    qq: [f64; BLOCK],
     fx: [f64; BLOCK],
     fy: [f64; BLOCK],
+    /// Block entries `seg_start[s]..seg_start[s + 1]` form segment s.
+    seg_start: [u32; SEGMENTS + 1],
+    /// Sum of each segment's forces.
+    seg_fx: [f64; SEGMENTS],
+    seg_fy: [f64; SEGMENTS],
+}
+
+/// A piece of grain `i`'s row: list entries `lo..lo + len`, block entries `at..`.
+#[derive(Clone, Copy)]
+struct Segment {
+    i: u32,
+    last: bool,
+    lo: u32,
+    len: u32,
+    at: u32,
 }
 
 /// Adds the dipole force of every listed pair closer than √`cut2` (m) to `fx`, `fy` (N):
 /// Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments. The list is in
 /// rows: grain i pairs with `second[row_start[i]..row_start[i + 1]]`, all above i.
 ///
-/// Per row: gather the separations into a block (scalar), evaluate the block (vectorised;
-/// pairs beyond the cutoff give exactly zero), add each pair's force to its second grain in
-/// list order, and subtract from grain i the sum of the row's forces, accumulated in `LANES`
-/// partial sums by position (pair k goes to sum k mod 8) and combined in a fixed tree. The
-/// order of every sum is fixed by the list alone, so every instruction set gives the same
-/// bits.
+/// The rows are cut into segments of at most `SEGMENT` pairs, each padded to whole lanes of
+/// 8 with pairs beyond the cutoff; segments are gathered into a block (scalar), the block is
+/// evaluated in one vector loop (pairs beyond the cutoff give exactly zero), then each pair's
+/// force is added to its second grain in list order, and grain i loses the sum of its row:
+/// per segment, 8 positional partial sums (pair k to sum k mod 8) combined in a fixed tree,
+/// segments added in order. The order of every sum is fixed by the list alone, so every
+/// instruction set gives the same bits.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dipole_forces(
     row_start: &[u32],
@@ -60,78 +84,158 @@ fn dipole_forces_with(
     fy: &mut [f64],
 ) {
     let n = x.len();
-    // One length for every per-grain slice: one bounds check per gathered index.
     let (y, q, fx, fy) = (&y[..n], &q[..n], &mut fx[..n], &mut fy[..n]);
+    // Every index is checked once here (a vectorised scan, cheaper than a check per load),
+    // which makes the unchecked accesses below sound.
+    assert!(second.iter().fold(0, |m, &j| m.max(j)) < n as u32 || second.is_empty());
     let mut b = DipoleBlock {
         dx: [0.0; BLOCK],
         dy: [0.0; BLOCK],
-        qj: [0.0; BLOCK],
+        qq: [0.0; BLOCK],
         fx: [0.0; BLOCK],
         fy: [0.0; BLOCK],
+        seg_start: [0; SEGMENTS + 1],
+        seg_fx: [0.0; SEGMENTS],
+        seg_fy: [0.0; SEGMENTS],
+    };
+    let mut segments: Vec<Segment> = Vec::with_capacity(BLOCK / LANES);
+    let mut fill = 0;
+    // Sum of the current row's segments evaluated so far (carried across blocks).
+    let mut row_sum = (0.0, 0.0);
+    let flush = |b: &mut DipoleBlock,
+                 segments: &mut Vec<Segment>,
+                 fill: usize,
+                 row_sum: &mut (f64, f64),
+                 fx: &mut [f64],
+                 fy: &mut [f64]| {
+        for (k, s) in segments.iter().enumerate() {
+            b.seg_start[k] = s.at;
+        }
+        b.seg_start[segments.len()] = fill as u32;
+        simd.dipole_block(b, segments, (second, x, y, q), cut2);
+        for (k, s) in segments.iter().enumerate() {
+            let (lo, len, at) = (s.lo as usize, s.len as usize, s.at as usize);
+            let forces = b.fx[at..at + len].iter().zip(&b.fy[at..at + len]);
+            for (&j, (&fxk, &fyk)) in second[lo..lo + len].iter().zip(forces) {
+                // SAFETY: j < n = fx.len() = fy.len(), checked on entry.
+                unsafe {
+                    *fx.get_unchecked_mut(j as usize) += fxk;
+                    *fy.get_unchecked_mut(j as usize) += fyk;
+                }
+            }
+            row_sum.0 += b.seg_fx[k];
+            row_sum.1 += b.seg_fy[k];
+            if s.last {
+                fx[s.i as usize] -= row_sum.0;
+                fy[s.i as usize] -= row_sum.1;
+                *row_sum = (0.0, 0.0);
+            }
+        }
+        segments.clear();
     };
     for i in 0..n {
         let (lo, hi) = (row_start[i] as usize, row_start[i + 1] as usize);
-        if lo == hi {
-            continue;
-        }
-        let (xi, yi, qi) = (x[i], y[i], q[i]);
-        let (mut sx, mut sy) = (0.0, 0.0);
-        for js in second[lo..hi].chunks(BLOCK) {
-            for (k, &j) in js.iter().enumerate() {
-                let j = j as usize;
-                b.dx[k] = x[j] - xi;
-                b.dy[k] = y[j] - yi;
-                b.qj[k] = q[j];
+        let mut start = lo;
+        while start < hi {
+            let end = hi.min(start + SEGMENT);
+            let padded = (end - start).div_ceil(LANES) * LANES;
+            if fill + padded > BLOCK {
+                flush(&mut b, &mut segments, fill, &mut row_sum, fx, fy);
+                fill = 0;
             }
-            let (bx, by) = simd.dipole_block(&mut b, js.len(), qi, cut2);
-            for (k, &j) in js.iter().enumerate() {
-                let j = j as usize;
-                fx[j] += b.fx[k];
-                fy[j] += b.fy[k];
-            }
-            sx += bx;
-            sy += by;
+            let at = fill;
+            segments.push(Segment {
+                i: i as u32,
+                last: end == hi,
+                lo: start as u32,
+                len: (end - start) as u32,
+                at: at as u32,
+            });
+            fill += padded;
+            start = end;
         }
-        fx[i] -= sx;
-        fy[i] -= sy;
+    }
+    if fill > 0 {
+        flush(&mut b, &mut segments, fill, &mut row_sum, fx, fy);
     }
 }
 
-/// Forces of the first `m` pairs of the block (on the second grains) and their sum.
+/// Forces (on the second grains) of the block's first `segments` segments, zero beyond the
+/// cutoff, and the sum of each segment: 8 positional partial sums (entry k to sum k mod 8),
+/// combined in a fixed tree.
 #[inline(always)]
-fn dipole_block_generic(b: &mut DipoleBlock, m: usize, qi: f64, cut2: f64) -> (f64, f64) {
-    // Pad to whole lanes with pairs beyond the cutoff (zero force).
-    let mp = m.div_ceil(LANES) * LANES;
-    for k in m..mp {
-        b.dx[k] = 1.0;
-        b.dy[k] = 0.0;
-        b.qj[k] = 0.0;
-    }
-    let (mut ax, mut ay) = ([0.0f64; LANES], [0.0f64; LANES]);
-    let chunks = b.dx[..mp]
-        .chunks_exact(LANES)
-        .zip(b.dy[..mp].chunks_exact(LANES))
-        .zip(b.qj[..mp].chunks_exact(LANES))
-        .zip(b.fx[..mp].chunks_exact_mut(LANES))
-        .zip(b.fy[..mp].chunks_exact_mut(LANES));
-    for ((((dx, dy), qj), fx), fy) in chunks {
-        let dx: &[f64; LANES] = dx.try_into().unwrap();
-        let dy: &[f64; LANES] = dy.try_into().unwrap();
-        let qj: &[f64; LANES] = qj.try_into().unwrap();
-        let fx: &mut [f64; LANES] = fx.try_into().unwrap();
-        let fy: &mut [f64; LANES] = fy.try_into().unwrap();
-        for l in 0..LANES {
-            let r2 = dx[l] * dx[l] + dy[l] * dy[l];
-            let (a, c) = dipole::pair_force_scaled(dx[l], dy[l], r2, qi * qj[l]);
-            let (a, c) = if r2 < cut2 { (a, c) } else { (0.0, 0.0) };
-            fx[l] = a;
-            fy[l] = c;
-            ax[l] += a;
-            ay[l] += c;
+fn dipole_block_generic(
+    b: &mut DipoleBlock,
+    segs: &[Segment],
+    (second, x, y, q): Grains,
+    cut2: f64,
+) {
+    for seg in segs {
+        let (i, lo, len, at) = (
+            seg.i as usize,
+            seg.lo as usize,
+            seg.len as usize,
+            seg.at as usize,
+        );
+        let (xi, yi, qi) = (x[i], y[i], q[i]);
+        let padded = len.div_ceil(LANES) * LANES;
+        let js = &second[lo..lo + len];
+        let (dx, dy, qq) = (
+            &mut b.dx[at..at + len],
+            &mut b.dy[at..at + len],
+            &mut b.qq[at..at + len],
+        );
+        for k in 0..len {
+            let j = js[k] as usize;
+            // SAFETY: every j < n = x.len() = y.len() = q.len(), checked by the caller.
+            unsafe {
+                dx[k] = x.get_unchecked(j) - xi;
+                dy[k] = y.get_unchecked(j) - yi;
+                qq[k] = qi * q.get_unchecked(j);
+            }
+        }
+        // Padding: a pair far beyond any cutoff, with no moment.
+        for k in at + len..at + padded {
+            b.dx[k] = 1.0;
+            b.dy[k] = 0.0;
+            b.qq[k] = 0.0;
         }
     }
-    let tree = |s: [f64; LANES]| ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]));
-    (tree(ax), tree(ay))
+    let segments = segs.len();
+    for s in 0..segments {
+        let (lo, hi) = (b.seg_start[s] as usize, b.seg_start[s + 1] as usize);
+        let (mut sx, mut sy) = ([0.0f64; LANES], [0.0f64; LANES]);
+        let chunks = b.dx[lo..hi]
+            .chunks_exact(LANES)
+            .zip(b.dy[lo..hi].chunks_exact(LANES))
+            .zip(b.qq[lo..hi].chunks_exact(LANES))
+            .zip(b.fx[lo..hi].chunks_exact_mut(LANES))
+            .zip(b.fy[lo..hi].chunks_exact_mut(LANES));
+        for ((((dx, dy), qq), fx), fy) in chunks {
+            let dx: &[f64; LANES] = dx.try_into().unwrap();
+            let dy: &[f64; LANES] = dy.try_into().unwrap();
+            let qq: &[f64; LANES] = qq.try_into().unwrap();
+            let fx: &mut [f64; LANES] = fx.try_into().unwrap();
+            let fy: &mut [f64; LANES] = fy.try_into().unwrap();
+            for l in 0..LANES {
+                let r2 = dx[l] * dx[l] + dy[l] * dy[l];
+                let (a, c) = dipole::pair_force_scaled(dx[l], dy[l], r2, qq[l]);
+                let (a, c) = if r2 < cut2 { (a, c) } else { (0.0, 0.0) };
+                fx[l] = a;
+                fy[l] = c;
+                sx[l] += a;
+                sy[l] += c;
+            }
+        }
+        b.seg_fx[s] = tree(sx);
+        b.seg_fy[s] = tree(sy);
+    }
+}
+
+/// The fixed combination of the 8 partial sums.
+#[inline(always)]
+fn tree(s: [f64; LANES]) -> f64 {
+    ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
 }
 
 /// The instruction set chosen for this machine.
@@ -158,36 +262,33 @@ impl Simd {
         Simd::Scalar
     }
 
-    fn dipole_block(self, b: &mut DipoleBlock, m: usize, qi: f64, cut2: f64) -> (f64, f64) {
+    /// Gathers and evaluates the block's segments; every index in `g.0` must be below the
+    /// length of the per-grain slices (checked by `dipole_forces_with`).
+    fn dipole_block(self, b: &mut DipoleBlock, segs: &[Segment], g: Grains, cut2: f64) {
         match self {
-            Simd::Scalar => dipole_block_generic(b, m, qi, cut2),
+            Simd::Scalar => dipole_block_generic(b, segs, g, cut2),
             // SAFETY: the features were detected on this CPU by `Simd::detect`.
             #[cfg(target_arch = "x86_64")]
-            Simd::Avx2 => unsafe { x86::dipole_block_avx2(b, m, qi, cut2) },
+            Simd::Avx2 => unsafe { x86::dipole_block_avx2(b, segs, g, cut2) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            Simd::Avx512 => unsafe { x86::dipole_block_avx512(b, m, qi, cut2) },
+            Simd::Avx512 => unsafe { x86::dipole_block_avx512(b, segs, g, cut2) },
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{dipole_block_generic, DipoleBlock};
+    use super::{dipole_block_generic, DipoleBlock, Grains, Segment};
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn dipole_block_avx2(b: &mut DipoleBlock, m: usize, qi: f64, c: f64) -> (f64, f64) {
-        dipole_block_generic(b, m, qi, c)
+    pub(super) fn dipole_block_avx2(b: &mut DipoleBlock, s: &[Segment], g: Grains, c: f64) {
+        dipole_block_generic(b, s, g, c)
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn dipole_block_avx512(
-        b: &mut DipoleBlock,
-        m: usize,
-        qi: f64,
-        c: f64,
-    ) -> (f64, f64) {
-        dipole_block_generic(b, m, qi, c)
+    pub(super) fn dipole_block_avx512(b: &mut DipoleBlock, s: &[Segment], g: Grains, c: f64) {
+        dipole_block_generic(b, s, g, c)
     }
 }
 
@@ -220,7 +321,7 @@ mod tests {
         let q: Vec<f64> = (0..n).map(|_| rng.uniform_in(1e-6, 2e-6)).collect();
         let (mut row_start, mut second) = (vec![0u32], Vec::new());
         for i in 0..n {
-            // Rows of 0 to ~200 pairs: empty rows, partial lanes and several blocks.
+            // Rows of 0 to ~200 pairs: empty rows, partial lanes, several segments and blocks.
             for j in i + 1..(i + 1 + (i * 7) % 200).min(n) {
                 second.push(j as u32);
             }
