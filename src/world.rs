@@ -525,10 +525,16 @@ impl World {
         let contacts = &mut self.contacts;
         let list = &self.contact_list;
         let pairs = list.first.iter().zip(&list.second);
+        // Every per-grain slice cut to one length: one bounds check per index, not per load.
+        let (x, y, radius, id) = (&p.x[..n], &p.y[..n], &p.radius[..n], &p.id[..n]);
+        let (vx, vy, omega) = (&p.vx_est[..n], &p.vy_est[..n], &p.omega[..n]);
+        let (fxs, fys) = (&mut p.fx[..n], &mut p.fy[..n]);
+        let (torque, normal_sum) = (&mut p.torque[..n], &mut p.normal_sum[..n]);
         for ((&i, &j), &k) in pairs.zip(&self.contact_stiffness) {
             let (i, j) = (i as usize, j as usize);
-            let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-            let reach = p.radius[i] + p.radius[j];
+            assert!(i < n && j < n);
+            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+            let reach = radius[i] + radius[j];
             let r2 = dx * dx + dy * dy;
             if r2 >= reach * reach {
                 continue;
@@ -537,31 +543,31 @@ impl World {
             let overlap = reach - r;
             let inv_r = 1.0 / r;
             let (nx, ny) = (dx * inv_r, dy * inv_r);
-            let (dvx, dvy) = (p.vx_est[j] - p.vx_est[i], p.vy_est[j] - p.vy_est[i]);
+            let (dvx, dvy) = (vx[j] - vx[i], vy[j] - vy[i]);
             let normal = hertz::normal_force(k, d.damping, overlap, -(dvx * nx + dvy * ny));
             // Lever arms from each centre to the contact point, which sits in the middle of the
             // overlap: a_i + a_j = r, so friction conserves angular momentum exactly.
-            let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
+            let (arm_i, arm_j) = (radius[i] - 0.5 * overlap, radius[j] - 0.5 * overlap);
             // t = z × n; slip of i's contact point relative to j's along t.
-            let slip = -(dvx * -ny + dvy * nx) + p.omega[i] * arm_i + p.omega[j] * arm_j;
+            let slip = -(dvx * -ny + dvy * nx) + omega[i] * arm_i + omega[j] * arm_j;
             let ft = friction::tangential_force(slip, gamma, mu_p, normal);
             let (fx, fy) = (-normal * nx - ft * ny, -normal * ny + ft * nx);
-            p.fx[i] += fx;
-            p.fy[i] += fy;
-            p.fx[j] -= fx;
-            p.fy[j] -= fy;
-            p.torque[i] += arm_i * ft;
-            p.torque[j] += arm_j * ft;
-            p.normal_sum[i] += normal;
-            p.normal_sum[j] += normal;
+            fxs[i] += fx;
+            fys[i] += fy;
+            fxs[j] -= fx;
+            fys[j] -= fy;
+            torque[i] += arm_i * ft;
+            torque[j] += arm_j * ft;
+            normal_sum[i] += normal;
+            normal_sum[j] += normal;
             contacts.push(Contact {
-                a: p.id[i],
-                b: p.id[j],
+                a: id[i],
+                b: id[j],
                 normal_force: normal,
                 tangential_force: ft,
             });
             // Only overlaps near the 0.5 limit below matter; the division waits for them.
-            let r_min = p.radius[i].min(p.radius[j]);
+            let r_min = radius[i].min(radius[j]);
             if overlap > 0.4 * r_min {
                 let depth = overlap / r_min;
                 if worst.is_none_or(|w| depth > w.2) {
