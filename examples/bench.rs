@@ -63,8 +63,9 @@ fn regenerate(f: f64, fast: u64, slow: u64) {
     let mut out = String::new();
     writeln!(
         out,
-        "# Steady pile of Config::paper(PaperSet::A, {f}): {fast} insertions every 1000 steps, \
-         then {slow} every 3000 steps."
+        "# Pile of Config::paper(PaperSet::A, {f}): {fast} insertions every 1000 steps, then \
+         {slow} every 3000 steps, during which {} grains left (steady when about {slow}).",
+        w.outflow_total()
     )
     .unwrap();
     writeln!(
