@@ -308,6 +308,55 @@ mod tests {
     }
 
     #[test]
+    fn pair_list_holds_every_pair_within_range_sorted_and_rebuilds_only_when_needed() {
+        let mut rng = Rng::new(9);
+        let n = 300;
+        let mut x: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.02)).collect();
+        let y: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.01)).collect();
+        let (range, skin) = (2e-3, 0.5e-3);
+        let mut list = PairList::default();
+        let keep = |_: usize, _: usize, r2: f64| r2 < (range + skin) * (range + skin);
+        assert!(list.update(&x, &y, range + skin, skin, keep));
+        let pairs: Vec<(u32, u32)> = list
+            .first
+            .iter()
+            .copied()
+            .zip(list.second.iter().copied())
+            .collect();
+        let mut sorted = pairs.clone();
+        sorted.sort();
+        assert_eq!(pairs, sorted, "canonical order");
+        assert!(pairs.iter().all(|&(i, j)| i < j));
+        for i in 0..n as u32 {
+            let row = &list.second
+                [list.row_start[i as usize] as usize..list.row_start[i as usize + 1] as usize];
+            assert!(pairs
+                .iter()
+                .filter(|p| p.0 == i)
+                .map(|p| p.1)
+                .eq(row.iter().copied()));
+        }
+        // Moving every grain by less than skin/2 keeps the list, which still holds every pair
+        // within range; moving one by more rebuilds it.
+        for xi in x.iter_mut() {
+            *xi += 0.2e-3;
+        }
+        assert!(!list.update(&x, &y, range + skin, skin, keep));
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                if dx * dx + dy * dy < range * range {
+                    assert!(pairs.contains(&(i as u32, j as u32)));
+                }
+            }
+        }
+        x[0] += 0.3e-3;
+        assert!(list.update(&x, &y, range + skin, skin, keep));
+        list.invalidate();
+        assert!(list.update(&x, &y, range + skin, skin, keep));
+    }
+
+    #[test]
     fn a_far_outlier_does_not_blow_up_the_grid() {
         let x = vec![0.0, 0.001, 1e3];
         let y = vec![0.0, 0.0, 1e3];

@@ -872,3 +872,55 @@ impl World {
         self.d.bottom_length
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PaperSet;
+
+    #[test]
+    fn from_snapshot_restores_grains_overlaps_and_frozen_flags() {
+        let mut w = World::new(Config::paper(PaperSet::A, 6.0)).unwrap();
+        w.step(40_000).unwrap();
+        let snap = w.particles();
+        assert!(snap.iter().any(|s| s.frozen) && snap.len() > 10);
+        let r = World::from_snapshot(Config::paper(PaperSet::A, 6.0), &snap).unwrap();
+        for (a, b) in snap.iter().zip(r.particles()) {
+            assert_eq!(
+                (a.id, a.x, a.y, a.diameter, a.frozen),
+                (b.id, b.x, b.y, b.diameter, b.frozen)
+            );
+            assert_eq!((a.vx, a.vy, a.omega), (b.vx, b.vy, b.omega));
+        }
+        // Two overlapping grains are accepted (add_particle refuses them).
+        let g = |id, x| ParticleState {
+            id,
+            x,
+            y: 0.01,
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.0,
+            diameter: 0.8e-3,
+            fx: 0.0,
+            fy: 0.0,
+            frozen: false,
+        };
+        let mut o = World::from_snapshot(Config::empty(), &[g(3, 0.0), g(7, 0.79e-3)]).unwrap();
+        o.step(1).unwrap();
+        assert_eq!(o.contacts().len(), 1);
+        // New grains get ids above the largest one; repeated ids are refused.
+        assert_eq!(
+            o.add_particle(ParticleSpec {
+                x: 0.1,
+                y: 0.1,
+                vx: 0.0,
+                vy: 0.0,
+                omega: 0.0,
+                diameter: 0.8e-3
+            })
+            .unwrap(),
+            8
+        );
+        assert!(World::from_snapshot(Config::empty(), &[g(1, 0.0), g(1, 0.01)]).is_err());
+    }
+}
