@@ -37,7 +37,7 @@ struct DipoleBlock {
 }
 
 /// A piece of grain `i`'s row: list entries `lo..lo + len`, block entries `at..`.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct Segment {
     i: u32,
     last: bool,
@@ -46,13 +46,19 @@ struct Segment {
     at: u32,
 }
 
+/// The segments of one block (a fixed array: no allocation in the step).
+struct Segments {
+    list: [Segment; SEGMENTS],
+    len: usize,
+}
+
 /// Adds the dipole force of every listed pair closer than √`cut2` (m) to `fx`, `fy` (N):
 /// Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments. The list is in
 /// rows: grain i pairs with `second[row_start[i]..row_start[i + 1]]`, all above i.
 ///
 /// The rows are cut into segments of at most `SEGMENT` pairs, each padded to whole lanes of
-/// 8 with pairs beyond the cutoff; segments are gathered into a block (scalar), the block is
-/// evaluated in one vector loop (pairs beyond the cutoff give exactly zero), then each pair's
+/// 8 with pairs beyond the cutoff; segments fill a block, which is gathered and evaluated in
+/// one vectorised call (pairs beyond the cutoff give exactly zero), then each pair's
 /// force is added to its second grain in list order, and grain i loses the sum of its row:
 /// per segment, 8 positional partial sums (pair k to sum k mod 8) combined in a fixed tree,
 /// segments added in order. The order of every sum is fixed by the list alone, so every
@@ -98,22 +104,26 @@ fn dipole_forces_with(
         seg_fx: [0.0; SEGMENTS],
         seg_fy: [0.0; SEGMENTS],
     };
-    let mut segments: Vec<Segment> = Vec::with_capacity(BLOCK / LANES);
+    let mut segments = Segments {
+        list: [Segment::default(); SEGMENTS],
+        len: 0,
+    };
     let mut fill = 0;
     // Sum of the current row's segments evaluated so far (carried across blocks).
     let mut row_sum = (0.0, 0.0);
     let flush = |b: &mut DipoleBlock,
-                 segments: &mut Vec<Segment>,
+                 segments: &mut Segments,
                  fill: usize,
                  row_sum: &mut (f64, f64),
                  fx: &mut [f64],
                  fy: &mut [f64]| {
-        for (k, s) in segments.iter().enumerate() {
+        let segs = &segments.list[..segments.len];
+        for (k, s) in segs.iter().enumerate() {
             b.seg_start[k] = s.at;
         }
-        b.seg_start[segments.len()] = fill as u32;
-        simd.dipole_block(b, segments, (second, x, y, q), cut2);
-        for (k, s) in segments.iter().enumerate() {
+        b.seg_start[segs.len()] = fill as u32;
+        simd.dipole_block(b, segs, (second, x, y, q), cut2);
+        for (k, s) in segs.iter().enumerate() {
             let (lo, len, at) = (s.lo as usize, s.len as usize, s.at as usize);
             let forces = b.fx[at..at + len].iter().zip(&b.fy[at..at + len]);
             for (&j, (&fxk, &fyk)) in second[lo..lo + len].iter().zip(forces) {
@@ -131,7 +141,7 @@ fn dipole_forces_with(
                 *row_sum = (0.0, 0.0);
             }
         }
-        segments.clear();
+        segments.len = 0;
     };
     for i in 0..n {
         let (lo, hi) = (row_start[i] as usize, row_start[i + 1] as usize);
@@ -144,13 +154,15 @@ fn dipole_forces_with(
                 fill = 0;
             }
             let at = fill;
-            segments.push(Segment {
+            // At most BLOCK / LANES segments fit in a block: the index cannot overflow.
+            segments.list[segments.len] = Segment {
                 i: i as u32,
                 last: end == hi,
                 lo: start as u32,
                 len: (end - start) as u32,
                 at: at as u32,
-            });
+            };
+            segments.len += 1;
             fill += padded;
             start = end;
         }
