@@ -19,7 +19,8 @@ use crate::error::{require_finite, require_positive, Error, Result};
 use crate::insertion::{self, InsertionStats, PendingGrain};
 use crate::integrator::leapfrog_step;
 use crate::interactions::{dipole, friction, hertz, side_walls, walls};
-use crate::neighbors::CellGrid;
+use crate::kernels;
+use crate::neighbors::{CellGrid, PairList};
 use crate::particles::{NewGrain, ParticleId, Particles};
 use crate::rng::Rng;
 
@@ -127,6 +128,12 @@ struct Derived {
     magnetization: f64,
 }
 
+/// Verlet skin of the contact list, in mean diameters: the list is rebuilt when a grain has
+/// moved half of it (0.1 mm for the paper's grains).
+const CONTACT_SKIN_DIAMETERS: f64 = 0.25;
+/// Verlet skin of the dipole list, in mean diameters.
+const DIPOLE_SKIN_DIAMETERS: f64 = 0.5;
+
 /// A simulation.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -143,8 +150,12 @@ pub struct World {
     insertion: InsertionStats,
     next_insertion_step: u64,
     pending: Option<PendingGrain>,
-    contact_grid: CellGrid,
-    dipole_grid: CellGrid,
+    /// Grain pairs closer than R_i + R_j + contact skin, frozen–frozen pairs left out.
+    contact_list: PairList,
+    /// Hertz stiffness of each pair of `contact_list`.
+    contact_stiffness: Vec<f64>,
+    /// Grain pairs closer than the cutoff + dipole skin, frozen–frozen pairs left out.
+    dipole_list: PairList,
     failure: Option<Error>,
 }
 
@@ -174,8 +185,9 @@ impl World {
             insertion: InsertionStats::default(),
             next_insertion_step: 0,
             pending: None,
-            contact_grid: CellGrid::default(),
-            dipole_grid: CellGrid::default(),
+            contact_list: PairList::default(),
+            contact_stiffness: Vec::new(),
+            dipole_list: PairList::default(),
             failure: None,
         };
         world.set_force_ratio(world.cfg.force_ratio)?;
@@ -263,6 +275,63 @@ impl World {
         Ok(self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter))
     }
 
+    /// Builds a world from a snapshot of grains, e.g. one taken with [`World::particles`] or
+    /// read from a file, so that a run can restart from a settled pile.
+    ///
+    /// Unlike [`World::add_particle`], grains may overlap each other and the walls (a settled
+    /// pile has small Hertz overlaps) and may be frozen on the sticky bottom; `fx`, `fy` are
+    /// ignored (forces are recomputed by the first step). The velocities are taken as the
+    /// time-centred v(t) that [`World::particles`] reports, so a moving grain gets a half kick
+    /// first, like a grain added by [`World::add_particle`]; a frozen grain's velocities are
+    /// ignored (it is at rest). Ids are kept (they must be distinct and below
+    /// [`WALL_BOTTOM`]); new grains get ids above the largest one. The step counter, the
+    /// insertion schedule and the random generator start afresh from `config`, as in
+    /// [`World::new`]. Fails on a non-finite value, a non-positive diameter or a repeated id.
+    pub fn from_snapshot(config: Config, grains: &[ParticleState]) -> Result<World> {
+        let mut world = World::new(config)?;
+        let mut ids: Vec<ParticleId> = grains.iter().map(|g| g.id).collect();
+        ids.sort_unstable();
+        if let Some(w) = ids.windows(2).find(|w| w[0] == w[1]) {
+            return Err(Error::InvalidArgument(format!(
+                "grain id {} appears twice in the snapshot",
+                w[0]
+            )));
+        }
+        if ids.last().is_some_and(|&id| id >= WALL_BOTTOM) {
+            return Err(Error::InvalidArgument(
+                "grain ids must be below WALL_BOTTOM".into(),
+            ));
+        }
+        for g in grains {
+            for (name, v) in [
+                ("x", g.x),
+                ("y", g.y),
+                ("vx", g.vx),
+                ("vy", g.vy),
+                ("omega", g.omega),
+            ] {
+                require_finite(name, v)?;
+            }
+            require_positive("diameter", g.diameter)?;
+            if g.diameter > 1.0 {
+                return Err(Error::InvalidArgument(format!(
+                    "diameter {} m is not a grain",
+                    g.diameter
+                )));
+            }
+        }
+        for g in grains {
+            world.next_id = g.id;
+            world.push_grain(g.x, g.y, g.vx, g.vy, g.omega, g.diameter);
+            if g.frozen {
+                let i = world.p.len() - 1;
+                world.p.freeze(i);
+            }
+        }
+        world.next_id = ids.last().map_or(0, |&id| id + 1);
+        Ok(world)
+    }
+
     fn push_grain(
         &mut self,
         x: f64,
@@ -277,6 +346,7 @@ impl World {
         let r = 0.5 * diameter;
         self.max_radius = self.max_radius.max(r);
         let moment = dipole::scaled_moment(dipole::dipole_moment(self.d.magnetization, diameter));
+        self.invalidate_pair_lists();
         self.p.push(NewGrain {
             id,
             x,
@@ -289,6 +359,13 @@ impl World {
             moment,
         });
         id
+    }
+
+    /// The grain indices changed (added, removed) or a grain froze: the pair lists must be
+    /// rebuilt before the next force evaluation.
+    fn invalidate_pair_lists(&mut self) {
+        self.contact_list.invalidate();
+        self.dipole_list.invalidate();
     }
 
     /// Advances `steps` steps. On numerical instability the world stops at the offending step,
@@ -333,7 +410,10 @@ impl World {
         self.step += 1;
         if self.cfg.bottom == BottomMode::Sticky {
             for i in 0..self.p.len() {
-                if !self.p.is_frozen(i)
+                // The distance to the bottom segment is at least |y|: a grain higher than its
+                // radius cannot touch it (the cheap test first).
+                if self.p.y[i] <= self.p.radius[i]
+                    && !self.p.is_frozen(i)
                     && walls::touches_bottom(
                         self.p.x[i],
                         self.p.y[i],
@@ -342,6 +422,7 @@ impl World {
                     )
                 {
                     self.p.freeze(i);
+                    self.invalidate_pair_lists();
                 }
             }
         }
@@ -369,6 +450,7 @@ impl World {
                 });
                 self.outflow_total += 1;
                 self.p.swap_remove(i);
+                self.invalidate_pair_lists();
             } else {
                 i += 1;
             }
@@ -419,49 +501,80 @@ impl World {
         );
         let mut worst: Option<(usize, usize, f64)> = None;
 
-        // Grain–grain contacts.
-        self.contact_grid.build(&p.x, &p.y, 2.0 * self.max_radius);
+        // Grain–grain contacts, from the Verlet list (rebuilt only when needed).
+        let skin = CONTACT_SKIN_DIAMETERS * self.cfg.mean_diameter();
+        {
+            let (x, y, radius, mobility) = (&p.x, &p.y, &p.radius, &p.mobility);
+            let rebuilt =
+                self.contact_list
+                    .update(x, y, 2.0 * self.max_radius + skin, skin, |i, j, r2| {
+                        let reach = radius[i] + radius[j] + skin;
+                        r2 < reach * reach && (mobility[i] != 0.0 || mobility[j] != 0.0)
+                    });
+            if rebuilt {
+                // Hertz stiffness k = (4/3)E*·√R* of each listed pair, fixed by the radii.
+                let list = &self.contact_list;
+                self.contact_stiffness.clear();
+                self.contact_stiffness
+                    .extend(list.first.iter().zip(&list.second).map(|(&i, &j)| {
+                        let (ri, rj) = (radius[i as usize], radius[j as usize]);
+                        d.k_particle * (ri * rj / (ri + rj)).sqrt()
+                    }));
+            }
+        }
         let contacts = &mut self.contacts;
-        self.contact_grid.for_each_candidate_pair(|i, j| {
-            let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-            let reach = p.radius[i] + p.radius[j];
+        let list = &self.contact_list;
+        let pairs = list.first.iter().zip(&list.second);
+        // Every per-grain slice cut to one length: one bounds check per index, not per load.
+        let (x, y, radius, id) = (&p.x[..n], &p.y[..n], &p.radius[..n], &p.id[..n]);
+        let (vx, vy, omega) = (&p.vx_est[..n], &p.vy_est[..n], &p.omega[..n]);
+        let (fxs, fys) = (&mut p.fx[..n], &mut p.fy[..n]);
+        let (torque, normal_sum) = (&mut p.torque[..n], &mut p.normal_sum[..n]);
+        for ((&i, &j), &k) in pairs.zip(&self.contact_stiffness) {
+            let (i, j) = (i as usize, j as usize);
+            assert!(i < n && j < n);
+            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+            let reach = radius[i] + radius[j];
             let r2 = dx * dx + dy * dy;
-            if r2 >= reach * reach || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
-                return;
+            if r2 >= reach * reach {
+                continue;
             }
             let r = r2.sqrt();
             let overlap = reach - r;
-            let (nx, ny) = (dx / r, dy / r);
-            let (dvx, dvy) = (p.vx_est[j] - p.vx_est[i], p.vy_est[j] - p.vy_est[i]);
-            let r_eff = p.radius[i] * p.radius[j] / reach;
-            let k = d.k_particle * r_eff.sqrt();
+            let inv_r = 1.0 / r;
+            let (nx, ny) = (dx * inv_r, dy * inv_r);
+            let (dvx, dvy) = (vx[j] - vx[i], vy[j] - vy[i]);
             let normal = hertz::normal_force(k, d.damping, overlap, -(dvx * nx + dvy * ny));
             // Lever arms from each centre to the contact point, which sits in the middle of the
             // overlap: a_i + a_j = r, so friction conserves angular momentum exactly.
-            let (arm_i, arm_j) = (p.radius[i] - 0.5 * overlap, p.radius[j] - 0.5 * overlap);
+            let (arm_i, arm_j) = (radius[i] - 0.5 * overlap, radius[j] - 0.5 * overlap);
             // t = z × n; slip of i's contact point relative to j's along t.
-            let slip = -(dvx * -ny + dvy * nx) + p.omega[i] * arm_i + p.omega[j] * arm_j;
+            let slip = -(dvx * -ny + dvy * nx) + omega[i] * arm_i + omega[j] * arm_j;
             let ft = friction::tangential_force(slip, gamma, mu_p, normal);
             let (fx, fy) = (-normal * nx - ft * ny, -normal * ny + ft * nx);
-            p.fx[i] += fx;
-            p.fy[i] += fy;
-            p.fx[j] -= fx;
-            p.fy[j] -= fy;
-            p.torque[i] += arm_i * ft;
-            p.torque[j] += arm_j * ft;
-            p.normal_sum[i] += normal;
-            p.normal_sum[j] += normal;
+            fxs[i] += fx;
+            fys[i] += fy;
+            fxs[j] -= fx;
+            fys[j] -= fy;
+            torque[i] += arm_i * ft;
+            torque[j] += arm_j * ft;
+            normal_sum[i] += normal;
+            normal_sum[j] += normal;
             contacts.push(Contact {
-                a: p.id[i],
-                b: p.id[j],
+                a: id[i],
+                b: id[j],
                 normal_force: normal,
                 tangential_force: ft,
             });
-            let depth = overlap / p.radius[i].min(p.radius[j]);
-            if worst.is_none_or(|w| depth > w.2) {
-                worst = Some((i, j, depth));
+            // Only overlaps near the 0.5 limit below matter; the division waits for them.
+            let r_min = radius[i].min(radius[j]);
+            if overlap > 0.4 * r_min {
+                let depth = overlap / r_min;
+                if worst.is_none_or(|w| depth > w.2) {
+                    worst = Some((i, j, depth));
+                }
             }
-        });
+        }
         if let Some((i, j, depth)) = worst {
             if depth > 0.5 {
                 return Err(Error::Unstable(format!(
@@ -479,6 +592,11 @@ impl World {
                 continue;
             }
             let r = p.radius[i];
+            // Cheap pre-test: a wall can only touch a grain whose centre is closer than r to
+            // its line (x = 0, y = 0); most grains are far from both.
+            if !((self.cfg.left_wall && p.x[i] < r) || (bottom_elastic && p.y[i] < r)) {
+                continue;
+            }
             let mut surfaces = [None, None];
             if self.cfg.left_wall {
                 surfaces[0] = Some((walls::left_wall_contact(p.x[i], r), WALL_LEFT));
@@ -527,19 +645,24 @@ impl World {
         // Dipoles: skipped entirely at f = 0.
         if self.cfg.force_ratio > 0.0 {
             let cut2 = d.cutoff * d.cutoff;
-            self.dipole_grid.build(&p.x, &p.y, d.cutoff);
-            self.dipole_grid.for_each_candidate_pair(|i, j| {
-                let (dx, dy) = (p.x[j] - p.x[i], p.y[j] - p.y[i]);
-                let r2 = dx * dx + dy * dy;
-                if r2 >= cut2 || (p.mobility[i] == 0.0 && p.mobility[j] == 0.0) {
-                    return;
-                }
-                let (fx, fy) = dipole::pair_force_scaled(dx, dy, r2, p.moment[i] * p.moment[j]);
-                p.fx[j] += fx;
-                p.fy[j] += fy;
-                p.fx[i] -= fx;
-                p.fy[i] -= fy;
-            });
+            let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
+            let reach2 = (d.cutoff + skin) * (d.cutoff + skin);
+            let mobility = &p.mobility;
+            self.dipole_list
+                .update(&p.x, &p.y, d.cutoff + skin, skin, |i, j, r2| {
+                    r2 < reach2 && (mobility[i] != 0.0 || mobility[j] != 0.0)
+                });
+            let list = &self.dipole_list;
+            kernels::dipole_forces(
+                &list.row_start,
+                &list.second,
+                &p.x,
+                &p.y,
+                &p.moment,
+                cut2,
+                &mut p.fx,
+                &mut p.fy,
+            );
         }
 
         // Side walls: skipped at eta = 0.
@@ -727,6 +850,18 @@ impl World {
         e
     }
 
+    /// How often the contact and dipole pair lists were rebuilt, and their current lengths
+    /// (diagnostics for the benchmark; not part of the stable API).
+    #[doc(hidden)]
+    pub fn pair_list_stats(&self) -> [u64; 4] {
+        [
+            self.contact_list.rebuilds,
+            self.dipole_list.rebuilds,
+            self.contact_list.second.len() as u64,
+            self.dipole_list.second.len() as u64,
+        ]
+    }
+
     /// Mean diameter D̄ (m) of the configuration.
     pub fn mean_diameter(&self) -> f64 {
         self.cfg.mean_diameter()
@@ -735,5 +870,57 @@ impl World {
     /// Bottom length L (m).
     pub fn bottom_length(&self) -> f64 {
         self.d.bottom_length
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::PaperSet;
+
+    #[test]
+    fn from_snapshot_restores_grains_overlaps_and_frozen_flags() {
+        let mut w = World::new(Config::paper(PaperSet::A, 6.0)).unwrap();
+        w.step(40_000).unwrap();
+        let snap = w.particles();
+        assert!(snap.iter().any(|s| s.frozen) && snap.len() > 10);
+        let r = World::from_snapshot(Config::paper(PaperSet::A, 6.0), &snap).unwrap();
+        for (a, b) in snap.iter().zip(r.particles()) {
+            assert_eq!(
+                (a.id, a.x, a.y, a.diameter, a.frozen),
+                (b.id, b.x, b.y, b.diameter, b.frozen)
+            );
+            assert_eq!((a.vx, a.vy, a.omega), (b.vx, b.vy, b.omega));
+        }
+        // Two overlapping grains are accepted (add_particle refuses them).
+        let g = |id, x| ParticleState {
+            id,
+            x,
+            y: 0.01,
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.0,
+            diameter: 0.8e-3,
+            fx: 0.0,
+            fy: 0.0,
+            frozen: false,
+        };
+        let mut o = World::from_snapshot(Config::empty(), &[g(3, 0.0), g(7, 0.79e-3)]).unwrap();
+        o.step(1).unwrap();
+        assert_eq!(o.contacts().len(), 1);
+        // New grains get ids above the largest one; repeated ids are refused.
+        assert_eq!(
+            o.add_particle(ParticleSpec {
+                x: 0.1,
+                y: 0.1,
+                vx: 0.0,
+                vy: 0.0,
+                omega: 0.0,
+                diameter: 0.8e-3
+            })
+            .unwrap(),
+            8
+        );
+        assert!(World::from_snapshot(Config::empty(), &[g(1, 0.0), g(1, 0.01)]).is_err());
     }
 }
