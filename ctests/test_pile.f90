@@ -18,7 +18,7 @@ program test_pile
   integer(c_int32_t) :: status
   real(c_double), allocatable :: pos(:, :), d(:)
   integer(c_int64_t) :: n, left, id
-  real(c_double) :: length, dist, worst
+  real(c_double) :: length, dist, worst, moment, u_check
   integer :: i, j, failures
 
   failures = 0
@@ -46,7 +46,6 @@ program test_pile
   call check(stats%inserted == 120, "all inserted")
   call check(stats%inserted == n + left, "inserted = in system + left")
   call check(left > 30, "grains leave over the open end")
-  call check(energy%magnetic < 0.0_c_double, "a magnetized pile binds")
 
   ! The run measured itself every 500 steps; avalanches are consistent with the outflow.
   call ok(magpile_sim_get_analysis(sim%handle, summary))
@@ -81,6 +80,29 @@ program test_pile
     end do
   end do
   print '(a, es10.3)', "deepest overlap / radius: ", worst
+
+  ! The magnetic energy the library reports equals the paper's dipole energy summed here over
+  ! all pairs within the cutoff: U = (mu0/4pi) S_i S_j (1 - 3 (dy/r)^2) / r^3 with
+  ! S = M pi d^3 / 6 and M^2 = f rho g Dmean / (pi mu0/4pi) (head-to-tail force f m g at
+  ! contact). Same formula, different summation order: 1e-9 relative.
+  moment = sqrt(6.0_c_double * 7500.0_c_double * 9.8_c_double * 0.8e-3_c_double &
+       / (3.14159265358979324_c_double * 1.0e-7_c_double))
+  u_check = 0.0_c_double
+  do i = 1, int(n)
+    do j = i + 1, int(n)
+      dist = hypot(pos(1, i) - pos(1, j), pos(2, i) - pos(2, j))
+      if (dist < 6.25_c_double * 0.8e-3_c_double) then
+        u_check = u_check + 1.0e-7_c_double &
+             * (moment * 3.14159265358979324_c_double * d(i)**3 / 6.0_c_double) &
+             * (moment * 3.14159265358979324_c_double * d(j)**3 / 6.0_c_double) &
+             * (1.0_c_double - 3.0_c_double * ((pos(2, i) - pos(2, j)) / dist)**2) / dist**3
+      end if
+    end do
+  end do
+  print '(a, es12.5, a, es12.5)', "magnetic energy ", energy%magnetic, ", recomputed ", u_check
+  call check(n < 2 .or. abs(energy%magnetic) > 0.0_c_double, "dipoles interact")
+  call check(abs(energy%magnetic - u_check) <= 1.0e-9_c_double * max(abs(u_check), 1.0e-30_c_double), &
+       "magnetic energy = the dipole formula summed over pairs")
   call check(worst < 0.05_c_double, "no overlap beyond what the Hertz contact allows")
 
   call magpile_simulation_free(sim)

@@ -5,11 +5,11 @@
 //! 1. **Forces** at positions x(t) with velocity estimates v(t): gravity, grain–grain contacts
 //!    ([`hertz`] + [`friction`]), walls ([`walls`]), dipoles ([`dipole`], skipped entirely at
 //!    f = 0), side walls ([`side_walls`], skipped at η = 0).
-//! 2. **Integrate** ([`crate::integrator`]): leap-frog translation, Euler rotation.
+//! 2. **Integrate** (`integrator.rs`): leap-frog translation, Euler rotation.
 //! 3. **Stick**: a grain touching the sticky bottom is frozen for good.
 //! 4. **Remove**: a grain right of the bottom whose distance from the bottom-right corner
 //!    exceeds the magnetic cutoff leaves the system; an outflow event (id, step) is recorded.
-//! 5. **Insert**: when due, a new grain (see [`crate::insertion`]).
+//! 5. **Insert**: when due, a new grain (see `insertion.rs`).
 //!
 //! Determinism: given the configuration and seed, every operation runs in an order fixed by the
 //! state alone, so trajectories are bit-identical run after run on the same build and machine.
