@@ -327,6 +327,128 @@ impl Config {
     }
 }
 
+impl Config {
+    /// Saves every field for a checkpoint.
+    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+        w.u64(self.seed);
+        for v in [
+            self.time_step,
+            self.gravity,
+            self.density,
+            self.diameter_min,
+            self.diameter_max,
+            self.youngs_modulus,
+            self.poisson_ratio,
+            self.wall_youngs_modulus,
+            self.wall_poisson_ratio,
+            self.damping_constant.unwrap_or(f64::NAN),
+            self.restitution,
+            self.restitution_speed,
+            self.friction_particle,
+            self.friction_wall,
+            self.tangential_viscosity,
+            self.force_ratio,
+            self.force_ratio_gravity,
+            self.magnetic_cutoff_diameters,
+            self.bottom_length_diameters,
+            self.impact_speed,
+            self.fired_clearance_diameters,
+            self.insertion_wall_gap_diameters,
+            self.insertion_rest_speed,
+            self.side_wall_fraction,
+            self.max_speed,
+        ] {
+            w.f64(v);
+        }
+        w.u32(self.diameter_draws);
+        w.bool(self.damping_constant.is_some());
+        w.bool(self.left_wall);
+        w.u8(match self.bottom {
+            BottomMode::None => 0,
+            BottomMode::Sticky => 1,
+            BottomMode::Elastic => 2,
+        });
+        w.bool(self.removal);
+        w.u64(self.insertion_count);
+        w.u64(self.insertion_interval);
+        w.u8(match self.insertion_mode {
+            InsertionMode::Fired => 0,
+            InsertionMode::Gentle => 1,
+        });
+    }
+
+    /// Restores a configuration saved by [`Config::save`].
+    pub(crate) fn load(r: &mut crate::checkpoint::Reader<'_>) -> Result<Config> {
+        let seed = r.u64("config")?;
+        let mut f = [0.0; 25];
+        for v in f.iter_mut() {
+            *v = r.f64("config")?;
+        }
+        let diameter_draws = r.u32("config")?;
+        let has_damping = r.bool("config")?;
+        let left_wall = r.bool("config")?;
+        let bottom = match r.u8("config")? {
+            0 => BottomMode::None,
+            1 => BottomMode::Sticky,
+            2 => BottomMode::Elastic,
+            _ => {
+                return Err(Error::InvalidArgument(
+                    "checkpoint is corrupt: bottom mode".into(),
+                ))
+            }
+        };
+        let removal = r.bool("config")?;
+        let insertion_count = r.u64("config")?;
+        let insertion_interval = r.u64("config")?;
+        let insertion_mode = match r.u8("config")? {
+            0 => InsertionMode::Fired,
+            1 => InsertionMode::Gentle,
+            _ => {
+                return Err(Error::InvalidArgument(
+                    "checkpoint is corrupt: insertion mode".into(),
+                ))
+            }
+        };
+        let c = Config {
+            seed,
+            time_step: f[0],
+            gravity: f[1],
+            density: f[2],
+            diameter_min: f[3],
+            diameter_max: f[4],
+            youngs_modulus: f[5],
+            poisson_ratio: f[6],
+            wall_youngs_modulus: f[7],
+            wall_poisson_ratio: f[8],
+            damping_constant: has_damping.then_some(f[9]),
+            restitution: f[10],
+            restitution_speed: f[11],
+            friction_particle: f[12],
+            friction_wall: f[13],
+            tangential_viscosity: f[14],
+            force_ratio: f[15],
+            force_ratio_gravity: f[16],
+            magnetic_cutoff_diameters: f[17],
+            bottom_length_diameters: f[18],
+            impact_speed: f[19],
+            fired_clearance_diameters: f[20],
+            insertion_wall_gap_diameters: f[21],
+            insertion_rest_speed: f[22],
+            side_wall_fraction: f[23],
+            max_speed: f[24],
+            diameter_draws,
+            left_wall,
+            bottom,
+            removal,
+            insertion_count,
+            insertion_interval,
+            insertion_mode,
+        };
+        c.validate()?;
+        Ok(c)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

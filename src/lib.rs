@@ -14,6 +14,7 @@
 //! assert_eq!(world.insertion_stats().inserted, 11);
 //! ```
 
+pub mod checkpoint;
 pub mod config;
 pub mod error;
 #[allow(non_camel_case_types)]

@@ -269,6 +269,40 @@ fn counting_sort(
     }
 }
 
+impl PairList {
+    /// Saves the list (pairs, row index, reference positions) for a checkpoint; the grid and
+    /// the sort scratch are rebuilt on demand and not saved.
+    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+        w.u32s(&self.first);
+        w.u32s(&self.second);
+        w.u32s(&self.row_start);
+        w.f64s(&self.x_ref);
+        w.f64s(&self.y_ref);
+        w.bool(self.valid);
+        w.u64(self.rebuilds);
+    }
+
+    /// Restores a list saved by [`PairList::save`].
+    pub(crate) fn load(r: &mut crate::checkpoint::Reader<'_>) -> crate::Result<PairList> {
+        let list = PairList {
+            first: r.u32s("pair list")?,
+            second: r.u32s("pair list")?,
+            row_start: r.u32s("pair list")?,
+            x_ref: r.f64s("pair list")?,
+            y_ref: r.f64s("pair list")?,
+            valid: r.bool("pair list")?,
+            rebuilds: r.u64("pair list")?,
+            ..PairList::default()
+        };
+        if list.first.len() != list.second.len() || list.x_ref.len() != list.y_ref.len() {
+            return Err(crate::Error::InvalidArgument(
+                "checkpoint is corrupt: inconsistent pair list".into(),
+            ));
+        }
+        Ok(list)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -232,6 +232,44 @@ impl PileObserver {
         self.outflow_seen = world.outflow_total();
     }
 
+    /// Rebuilds an observer from its records (count samples, surface samples, outflow events,
+    /// as returned by [`PileObserver::analysis`] and [`PileObserver::outflow_events`]) by
+    /// replaying them in the order they were recorded: at equal steps, outflow events before
+    /// the count and the surface sample. The result measures exactly what the original did
+    /// (used to resume a checkpointed run). `outflow_seen` is the world's `outflow_total()` at
+    /// the time of the records.
+    pub fn replay(
+        options: ObserverOptions,
+        dt: f64,
+        counts: &[(u64, u64)],
+        samples: &[SurfaceSample],
+        events: &[MeasuredOutflow],
+        outflow_seen: u64,
+    ) -> Result<PileObserver> {
+        let mut obs = PileObserver::new(options, dt, true)?;
+        let bad =
+            |e: crate::measure::avalanches::AvalancheError| Error::InvalidArgument(e.to_string());
+        let (mut e, mut s) = (0, 0);
+        for &(step, count) in counts {
+            while e < events.len() && events[e].step <= step {
+                obs.analysis.record_outflow(events[e]).map_err(bad)?;
+                e += 1;
+            }
+            obs.analysis.record_count(step, count).map_err(bad)?;
+            while s < samples.len() && samples[s].step <= step {
+                obs.analysis.record_surface(samples[s]);
+                s += 1;
+            }
+        }
+        for ev in &events[e..] {
+            obs.analysis.record_outflow(*ev).map_err(bad)?;
+        }
+        obs.outflow_events = events.to_vec();
+        obs.surface_failures = (counts.len() - samples.len().min(counts.len())) as u64;
+        obs.outflow_seen = outflow_seen;
+        Ok(obs)
+    }
+
     /// The accumulated analysis (steady state, surface averages, avalanches).
     pub fn analysis(&self) -> &Analysis {
         &self.analysis

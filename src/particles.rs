@@ -112,3 +112,83 @@ impl Particles {
         self.omega[i] = 0.0;
     }
 }
+
+impl Particles {
+    /// Saves every per-grain array for a checkpoint.
+    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+        w.u64s(&self.id);
+        for v in [
+            &self.x,
+            &self.y,
+            &self.vx,
+            &self.vy,
+            &self.vx_est,
+            &self.vy_est,
+            &self.omega,
+            &self.radius,
+            &self.mass,
+            &self.inv_mass,
+            &self.inv_inertia,
+            &self.moment,
+            &self.mobility,
+            &self.fx,
+            &self.fy,
+            &self.torque,
+            &self.normal_sum,
+        ] {
+            w.f64s(v);
+        }
+    }
+
+    /// Restores the arrays saved by [`Particles::save`].
+    pub(crate) fn load(r: &mut crate::checkpoint::Reader<'_>) -> crate::Result<Particles> {
+        let id = r.u64s("grain ids")?;
+        let mut next = || r.f64s("grain arrays");
+        let p = Particles {
+            x: next()?,
+            y: next()?,
+            vx: next()?,
+            vy: next()?,
+            vx_est: next()?,
+            vy_est: next()?,
+            omega: next()?,
+            radius: next()?,
+            mass: next()?,
+            inv_mass: next()?,
+            inv_inertia: next()?,
+            moment: next()?,
+            mobility: next()?,
+            fx: next()?,
+            fy: next()?,
+            torque: next()?,
+            normal_sum: next()?,
+            id,
+        };
+        let n = p.id.len();
+        let lens = [
+            p.x.len(),
+            p.y.len(),
+            p.vx.len(),
+            p.vy.len(),
+            p.vx_est.len(),
+            p.vy_est.len(),
+            p.omega.len(),
+            p.radius.len(),
+            p.mass.len(),
+            p.inv_mass.len(),
+            p.inv_inertia.len(),
+            p.moment.len(),
+            p.mobility.len(),
+            p.fx.len(),
+            p.fy.len(),
+            p.torque.len(),
+            p.normal_sum.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(crate::Error::InvalidArgument(
+                "checkpoint is corrupt: grain arrays of different lengths".into(),
+            ));
+        }
+        Ok(p)
+    }
+}

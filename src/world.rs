@@ -873,6 +873,148 @@ impl World {
     }
 }
 
+impl World {
+    /// The complete state as a checkpoint (see [`crate::checkpoint`]): a world restored with
+    /// [`World::from_checkpoint`] continues bit-identically. Fails for a world that went
+    /// unstable or was poisoned.
+    pub fn checkpoint(&self) -> Result<Vec<u8>> {
+        if let Some(e) = &self.failure {
+            return Err(Error::InvalidArgument(format!(
+                "a failed world cannot be checkpointed: {e}"
+            )));
+        }
+        let mut w = crate::checkpoint::Writer::default();
+        w.str(env!("CARGO_PKG_VERSION"));
+        self.cfg.save(&mut w);
+        self.p.save(&mut w);
+        for s in self.rng.state() {
+            w.u64(s);
+        }
+        w.u64(self.step);
+        w.u64(self.next_id);
+        w.f64(self.max_radius);
+        w.u64(self.contacts.len() as u64);
+        for c in &self.contacts {
+            w.u64(c.a);
+            w.u64(c.b);
+            w.f64(c.normal_force);
+            w.f64(c.tangential_force);
+        }
+        w.u64(self.outflow.len() as u64);
+        for e in &self.outflow {
+            w.u64(e.id);
+            w.u64(e.step);
+        }
+        w.u64(self.outflow_total);
+        let s = self.insertion;
+        for v in [
+            s.inserted,
+            s.postponed_insertions,
+            s.postponed_steps,
+            s.shifted_insertions,
+        ] {
+            w.u64(v);
+        }
+        w.u64(self.next_insertion_step);
+        match self.pending {
+            None => w.u8(0),
+            Some(g) => {
+                w.u8(1);
+                w.f64(g.x);
+                w.f64(g.diameter);
+                w.bool(g.waited);
+            }
+        }
+        self.contact_list.save(&mut w);
+        w.f64s(&self.contact_stiffness);
+        self.dipole_list.save(&mut w);
+        Ok(crate::checkpoint::seal(&w.buf))
+    }
+
+    /// Restores a world from [`World::checkpoint`] bytes. A truncated or corrupt checkpoint,
+    /// or one written by another magpile version, is refused with a message.
+    pub fn from_checkpoint(bytes: &[u8]) -> Result<World> {
+        let payload = crate::checkpoint::open(bytes)?;
+        let mut r = crate::checkpoint::Reader::new(payload);
+        let version = r.str("version")?;
+        if version != env!("CARGO_PKG_VERSION") {
+            return Err(Error::InvalidArgument(format!(
+                "checkpoint written by magpile {version}, this is {}: trajectories would not be \
+                 bit-identical",
+                env!("CARGO_PKG_VERSION")
+            )));
+        }
+        let cfg = Config::load(&mut r)?;
+        let mut world = World::new(cfg)?;
+        world.p = Particles::load(&mut r)?;
+        let mut s = [0u64; 4];
+        for v in s.iter_mut() {
+            *v = r.u64("generator")?;
+        }
+        world.rng = Rng::from_state(s);
+        world.step = r.u64("step")?;
+        world.next_id = r.u64("ids")?;
+        world.max_radius = r.f64("radius")?;
+        let n = r.u64("contacts")?;
+        world.contacts = (0..n)
+            .map(|_| {
+                Ok(Contact {
+                    a: r.u64("contacts")?,
+                    b: r.u64("contacts")?,
+                    normal_force: r.f64("contacts")?,
+                    tangential_force: r.f64("contacts")?,
+                })
+            })
+            .collect::<Result<_>>()?;
+        let n = r.u64("outflow")?;
+        world.outflow = (0..n)
+            .map(|_| {
+                Ok(OutflowEvent {
+                    id: r.u64("outflow")?,
+                    step: r.u64("outflow")?,
+                })
+            })
+            .collect::<Result<_>>()?;
+        world.outflow_total = r.u64("outflow")?;
+        world.insertion = InsertionStats {
+            inserted: r.u64("insertion")?,
+            postponed_insertions: r.u64("insertion")?,
+            postponed_steps: r.u64("insertion")?,
+            shifted_insertions: r.u64("insertion")?,
+        };
+        world.next_insertion_step = r.u64("insertion")?;
+        world.pending = match r.u8("insertion")? {
+            0 => None,
+            1 => Some(PendingGrain {
+                x: r.f64("insertion")?,
+                diameter: r.f64("insertion")?,
+                waited: r.bool("insertion")?,
+            }),
+            _ => {
+                return Err(Error::InvalidArgument(
+                    "checkpoint is corrupt: pending grain".into(),
+                ))
+            }
+        };
+        world.contact_list = PairList::load(&mut r)?;
+        world.contact_stiffness = r.f64s("stiffness")?;
+        world.dipole_list = PairList::load(&mut r)?;
+        if !r.finished() {
+            return Err(Error::InvalidArgument(
+                "checkpoint is corrupt: trailing data".into(),
+            ));
+        }
+        let n = world.p.len();
+        let in_range = |l: &PairList| l.first.iter().chain(&l.second).all(|&i| (i as usize) < n);
+        if !in_range(&world.contact_list) || !in_range(&world.dipole_list) {
+            return Err(Error::InvalidArgument(
+                "checkpoint is corrupt: pair index out of range".into(),
+            ));
+        }
+        Ok(world)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

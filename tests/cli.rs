@@ -266,3 +266,86 @@ fn bad_run_options_exit_2() {
     let out = magpile().args(["run", "--list-params"]).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stdout).contains("tangential_viscosity = 0.02"));
 }
+
+fn files_without_timing(dir: &std::path::Path) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for f in [
+        "summary.json",
+        "counts.csv",
+        "outflow.csv",
+        "avalanches.csv",
+        "final.txt",
+        "config.txt",
+    ] {
+        let text = std::fs::read_to_string(dir.join(f)).unwrap();
+        let kept: Vec<&str> = text
+            .lines()
+            .filter(|l| !l.contains("wall_seconds") && !l.contains("ns_per_particle_step"))
+            .collect();
+        out.push((f.to_string(), kept.join("\n")));
+    }
+    out
+}
+
+#[test]
+fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
+    let args = |dir: &std::path::Path| {
+        let mut c = magpile();
+        c.args(["run", "--f", "3", "--insertions", "120", "--quiet"])
+            .args([
+                "--param",
+                "bottom_length_diameters=10",
+                "--checkpoint-every",
+                "20000",
+            ])
+            .arg("--out")
+            .arg(dir);
+        c
+    };
+    let straight = tmp("straight");
+    assert!(args(&straight).output().unwrap().status.success());
+    assert!(
+        !straight.join("checkpoint.bin").exists(),
+        "removed once the run is complete"
+    );
+
+    let killed = tmp("killed");
+    let mut child = args(&killed).spawn().unwrap();
+    let ckpt = killed.join("checkpoint.bin");
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() && t0.elapsed().as_secs() < 120 {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(ckpt.exists(), "no checkpoint was written");
+    assert!(
+        !killed.join("summary.json").exists(),
+        "killed before the end"
+    );
+
+    // A corrupt checkpoint: a clear error, exit 2, and the file is left alone.
+    let good = std::fs::read(&ckpt).unwrap();
+    let mut bad = good.clone();
+    bad.truncate(good.len() / 2);
+    std::fs::write(&ckpt, &bad).unwrap();
+    let out = args(&killed).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("truncated"), "{err}");
+    assert_eq!(std::fs::read(&ckpt).unwrap(), bad);
+
+    // Restored, the run resumes and ends exactly as the uninterrupted one.
+    std::fs::write(&ckpt, &good).unwrap();
+    let out = args(&killed).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stderr).contains("resuming from"));
+    assert_eq!(
+        files_without_timing(&straight),
+        files_without_timing(&killed)
+    );
+}

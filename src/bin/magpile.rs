@@ -59,6 +59,9 @@ RUN OPTIONS
                       --param time_step=2.5e-6 --param friction_wall=0.5
                       (names: see `magpile run --list-params`)
   --list-params       print every parameter with its default and exit
+  --checkpoint-every N  write DIR/checkpoint.bin every N steps (atomically)     [1000000]
+                      a run whose DIR holds a checkpoint and no summary.json resumes from
+                      it and gives bit-identical results; 0 disables
   --quiet             no progress output
 
 Exit codes: 0 success, 1 simulation error, 2 bad usage or malformed input.
@@ -121,6 +124,8 @@ struct RunOptions {
     sample_interval: u64,
     extra_steps: u64,
     quiet: bool,
+    /// Steps between checkpoints written to `out/checkpoint.bin` (0: none).
+    checkpoint_every: u64,
 }
 
 fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
@@ -134,6 +139,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
     let mut sample_interval = 500;
     let mut extra_steps = 0;
     let mut quiet = false;
+    let mut checkpoint_every = 1_000_000;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = |name: &str| {
@@ -179,6 +185,9 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                 return Ok(None);
             }
             "--quiet" => quiet = true,
+            "--checkpoint-every" => {
+                checkpoint_every = parse_num("--checkpoint-every", &value("--checkpoint-every")?)?
+            }
             "--help" | "-h" => {
                 print!("{USAGE}");
                 return Ok(None);
@@ -212,6 +221,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         sample_interval,
         extra_steps,
         quiet,
+        checkpoint_every,
     }))
 }
 
@@ -390,23 +400,52 @@ fn run(args: &[String]) -> Result<(), Failure> {
 fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let cfg = opts.cfg.clone();
     let total_steps = cfg.insertion_count * cfg.insertion_interval + opts.extra_steps;
-    let mut world = World::new(cfg.clone())?;
     let observer_options = ObserverOptions {
         sample_interval: opts.sample_interval,
         ..ObserverOptions::default()
     };
-    let mut observer = PileObserver::new(observer_options, cfg.time_step, opts.out.is_some())?;
     if let Some(dir) = &opts.out {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
     }
+    let checkpoint_path = opts
+        .out
+        .as_ref()
+        .filter(|_| opts.checkpoint_every > 0)
+        .map(|d| d.join("checkpoint.bin"));
+    let resumed = match &checkpoint_path {
+        Some(p) if p.exists() => Some(load_run_checkpoint(p, &cfg, observer_options)?),
+        _ => None,
+    };
+    let (mut world, mut observer, mut particle_steps, wall_before) = match resumed {
+        Some(r) => {
+            if print || !opts.quiet {
+                eprintln!(
+                    "resuming from {} at step {}",
+                    checkpoint_path.as_ref().unwrap().display(),
+                    r.0.step_count()
+                );
+            }
+            r
+        }
+        None => (
+            World::new(cfg.clone())?,
+            PileObserver::new(observer_options, cfg.time_step, opts.out.is_some())?,
+            0.0,
+            0.0,
+        ),
+    };
+    let mut next_checkpoint =
+        (world.step_count() / opts.checkpoint_every.max(1) + 1) * opts.checkpoint_every.max(1);
     let started = Instant::now();
     let terminal = std::io::stderr().is_terminal();
     let chunk = (cfg.insertion_interval * 50).max(opts.sample_interval);
-    let mut particle_steps = 0f64;
     let mut last_line = Instant::now();
     while world.step_count() < total_steps {
-        let n = chunk.min(total_steps - world.step_count());
+        let mut n = chunk.min(total_steps - world.step_count());
+        if checkpoint_path.is_some() {
+            n = n.min(next_checkpoint - world.step_count());
+        }
         let before = world.particle_count() as f64;
         observer.advance(&mut world, n)?;
         // The observer keeps what it needs; free the world's queue.
@@ -420,11 +459,18 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
             last_line = Instant::now();
             progress(&world, &observer, total_steps, started, terminal);
         }
+        if let Some(p) = &checkpoint_path {
+            if world.step_count() == next_checkpoint && world.step_count() < total_steps {
+                let wall = wall_before + started.elapsed().as_secs_f64();
+                save_run_checkpoint(p, &world, &observer, particle_steps, wall)?;
+                next_checkpoint += opts.checkpoint_every;
+            }
+        }
     }
     if terminal && !opts.quiet {
         eprintln!();
     }
-    let wall = started.elapsed().as_secs_f64();
+    let wall = wall_before + started.elapsed().as_secs_f64();
     observer.analysis_mut().finish();
     let summary = Summary::new(opts, &world, &observer, wall, particle_steps);
     if print {
@@ -432,11 +478,122 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     }
     if let Some(dir) = &opts.out {
         write_outputs(dir, opts, &world, &observer, &summary)?;
+        if let Some(p) = &checkpoint_path {
+            // The run is complete: its results are written, the checkpoint is not needed.
+            let _ = std::fs::remove_file(p);
+        }
         if print {
             println!("results in {}", dir.display());
         }
     }
     Ok(())
+}
+
+/// A run checkpoint: the world's checkpoint plus the measurement records and the cost so far.
+fn save_run_checkpoint(
+    path: &std::path::Path,
+    world: &World,
+    obs: &PileObserver,
+    particle_steps: f64,
+    wall: f64,
+) -> Result<(), Failure> {
+    use magpile::checkpoint::{seal, write_atomically, Writer};
+    let mut w = Writer::default();
+    let world_bytes = world.checkpoint()?;
+    w.u64(world_bytes.len() as u64);
+    w.buf.extend_from_slice(&world_bytes);
+    let a = obs.analysis();
+    w.u64(a.counts().len() as u64);
+    for &(s, n) in a.counts() {
+        w.u64(s);
+        w.u64(n);
+    }
+    w.u64(a.surface_samples().len() as u64);
+    for s in a.surface_samples() {
+        w.u64(s.step);
+        w.f64(s.angle_deg);
+        w.f64(s.roughness_d);
+    }
+    w.u64(obs.outflow_events().len() as u64);
+    for e in obs.outflow_events() {
+        w.u64(e.particle_id);
+        w.u64(e.step);
+    }
+    w.f64(particle_steps);
+    w.f64(wall);
+    write_atomically(path, &seal(&w.buf))
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
+}
+
+type Resumed = (World, PileObserver, f64, f64);
+
+fn load_run_checkpoint(
+    path: &std::path::Path,
+    cfg: &Config,
+    options: ObserverOptions,
+) -> Result<Resumed, Failure> {
+    use magpile::checkpoint::{open, Reader};
+    use magpile::measure::avalanches::OutflowEvent;
+    use magpile::measure::steady_state::SurfaceSample;
+    let fail = |m: String| {
+        Failure::Input(format!(
+            "{}: {m}; delete it to start the run afresh",
+            path.display()
+        ))
+    };
+    let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
+    let payload = open(&bytes).map_err(|e| fail(e.to_string()))?;
+    let mut r = Reader::new(payload);
+    let m = |e: magpile::Error| fail(e.to_string());
+    let len = r.u64("world").map_err(m)? as usize;
+    if len > payload.len() {
+        return Err(fail("checkpoint is corrupt: world length".into()));
+    }
+    let world = World::from_checkpoint(&payload[8..8 + len]).map_err(m)?;
+    if format!("{:?}", world.config()) != format!("{cfg:?}") {
+        return Err(fail(
+            "the checkpoint belongs to a run with a different configuration".into(),
+        ));
+    }
+    let mut r2 = Reader::new(&payload[8 + len..]);
+    let r = &mut r2;
+    let n = r.u64("counts").map_err(m)?;
+    let mut counts = Vec::new();
+    for _ in 0..n {
+        counts.push((r.u64("counts").map_err(m)?, r.u64("counts").map_err(m)?));
+    }
+    let n = r.u64("surface").map_err(m)?;
+    let mut samples = Vec::new();
+    for _ in 0..n {
+        samples.push(SurfaceSample {
+            step: r.u64("surface").map_err(m)?,
+            angle_deg: r.f64("surface").map_err(m)?,
+            roughness_d: r.f64("surface").map_err(m)?,
+        });
+    }
+    let n = r.u64("outflow").map_err(m)?;
+    let mut events = Vec::new();
+    for _ in 0..n {
+        events.push(OutflowEvent {
+            particle_id: r.u64("outflow").map_err(m)?,
+            step: r.u64("outflow").map_err(m)?,
+        });
+    }
+    let particle_steps = r.f64("cost").map_err(m)?;
+    let wall = r.f64("cost").map_err(m)?;
+    if !r.finished() {
+        return Err(fail("checkpoint is corrupt: trailing data".into()));
+    }
+    let obs = PileObserver::replay(
+        options,
+        world.config().time_step,
+        &counts,
+        &samples,
+        &events,
+        world.outflow_total(),
+    )
+    .map_err(m)?;
+    Ok((world, obs, particle_steps, wall))
 }
 
 // ---------------------------------------------------------------------------------------
@@ -680,7 +837,7 @@ impl Summary {
             .as_ref()
             .is_some_and(|s| s.drift_z.is_finite() && s.drift_z.abs() <= 3.0);
         let drift_z = steady.as_ref().map_or(f64::NAN, |s| s.drift_z);
-        let last = obs.last_surface();
+        let last = obs.analysis().surface_samples().last();
         let (angle, roughness) = match analysis.surface_averages() {
             Ok(a) => (
                 Estimate {

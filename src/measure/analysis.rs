@@ -80,6 +80,11 @@ impl Analysis {
         &self.avalanches
     }
 
+    /// The surface samples recorded, in order.
+    pub fn surface_samples(&self) -> &[SurfaceSample] {
+        &self.surface
+    }
+
     /// The particle-count samples `(step, count)` recorded (steps, particles).
     pub fn counts(&self) -> &[(u64, u64)] {
         &self.counts
