@@ -34,7 +34,7 @@ const USAGE: &str = "\
 magpile — 2-D DEM of piles of magnetized grains (Fazekas, Kertész, Wolf, PRE 71, 061303, 2005)
 
 USAGE
-  magpile                         quick default: set (a), f = 6, 1000 insertions (~1-2 min)
+  magpile                         quick default: set (a), f = 6, 1100 insertions (a few minutes)
   magpile run [OPTIONS]           one simulation (paper defaults: set a, f 0, 12000 insertions)
   magpile sweep --f 0,2,4 --sets a,b --seeds 1,2 --out DIR [--jobs N] [run options]
                                   one run per combination, N at a time (default: all cores);
@@ -381,8 +381,8 @@ fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
 
 fn quick_default() -> Result<(), Failure> {
     println!("magpile {}: quick default run — the paper's set (a), f = 6, one grain every 3000 steps of 5 µs,", env!("CARGO_PKG_VERSION"));
-    println!("1000 insertions (the paper: 12000; `magpile run --help` for full runs).\n");
-    let args: Vec<String> = ["--f", "6", "--set", "a", "--insertions", "1000"]
+    println!("1100 insertions: the pile forms and starts to overflow (the paper: 12000; `magpile help` for full runs).\n");
+    let args: Vec<String> = ["--f", "6", "--set", "a", "--insertions", "1100"]
         .iter()
         .map(|s| s.to_string())
         .collect();
