@@ -276,6 +276,7 @@ fn files_without_timing(dir: &std::path::Path) -> Vec<(String, String)> {
         "avalanches.csv",
         "final.txt",
         "config.txt",
+        "snapshots.dump",
     ] {
         let text = std::fs::read_to_string(dir.join(f)).unwrap();
         let kept: Vec<&str> = text
@@ -298,6 +299,7 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
                 "--checkpoint-every",
                 "20000",
             ])
+            .args(["--snapshot-every", "30000"])
             .arg("--out")
             .arg(dir);
         c

@@ -59,6 +59,8 @@ RUN OPTIONS
                       --param time_step=2.5e-6 --param friction_wall=0.5
                       (names: see `magpile run --list-params`)
   --list-params       print every parameter with its default and exit
+  --snapshot-every N  append a snapshot to DIR/snapshots.dump every N steps (LAMMPS text dump:
+                      id type x y z radius vx vy omega frozen; OVITO and ParaView read it)  [0]
   --checkpoint-every N  write DIR/checkpoint.bin every N steps (atomically)     [1000000]
                       a run whose DIR holds a checkpoint and no summary.json resumes from
                       it and gives bit-identical results; 0 disables
@@ -126,6 +128,8 @@ struct RunOptions {
     quiet: bool,
     /// Steps between checkpoints written to `out/checkpoint.bin` (0: none).
     checkpoint_every: u64,
+    /// Steps between snapshots appended to `out/snapshots.dump` (0: none).
+    snapshot_every: u64,
 }
 
 fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
@@ -140,6 +144,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
     let mut extra_steps = 0;
     let mut quiet = false;
     let mut checkpoint_every = 1_000_000;
+    let mut snapshot_every = 0;
     let mut it = args.iter();
     while let Some(a) = it.next() {
         let mut value = |name: &str| {
@@ -185,6 +190,9 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                 return Ok(None);
             }
             "--quiet" => quiet = true,
+            "--snapshot-every" => {
+                snapshot_every = parse_num("--snapshot-every", &value("--snapshot-every")?)?
+            }
             "--checkpoint-every" => {
                 checkpoint_every = parse_num("--checkpoint-every", &value("--checkpoint-every")?)?
             }
@@ -222,6 +230,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         extra_steps,
         quiet,
         checkpoint_every,
+        snapshot_every,
     }))
 }
 
@@ -426,6 +435,9 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
                     r.0.step_count()
                 );
             }
+            if let Some(dir) = &opts.out {
+                trim_dump(&dir.join("snapshots.dump"), r.0.step_count())?;
+            }
             r
         }
         None => (
@@ -446,6 +458,11 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         if checkpoint_path.is_some() {
             n = n.min(next_checkpoint - world.step_count());
         }
+        if let (Some(_), e) = (&opts.out, opts.snapshot_every) {
+            if e > 0 {
+                n = n.min((world.step_count() / e + 1) * e - world.step_count());
+            }
+        }
         let before = world.particle_count() as f64;
         observer.advance(&mut world, n)?;
         // The observer keeps what it needs; free the world's queue.
@@ -458,6 +475,11 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         {
             last_line = Instant::now();
             progress(&world, &observer, total_steps, started, terminal);
+        }
+        if let Some(dir) = &opts.out {
+            if opts.snapshot_every > 0 && world.step_count() % opts.snapshot_every == 0 {
+                append_dump(&dir.join("snapshots.dump"), &world)?;
+            }
         }
         if let Some(p) = &checkpoint_path {
             if world.step_count() == next_checkpoint && world.step_count() < total_steps {
@@ -485,6 +507,70 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         if print {
             println!("results in {}", dir.display());
         }
+    }
+    Ok(())
+}
+
+/// Appends the current state to a LAMMPS-style text dump (z = 0; box = the bottom and the
+/// cutoff region; `frozen` 1 for grains stuck on the bottom).
+fn append_dump(path: &std::path::Path, world: &World) -> Result<(), Failure> {
+    use std::io::Write as _;
+    let step = world.step_count();
+    let snap = Snapshot::of(world);
+    let (vx, vy) = world.velocities();
+    let omega = world.angular_velocities();
+    let cut = world.config().magnetic_cutoff();
+    let top = snap
+        .disks
+        .iter()
+        .map(|d| d.y + d.radius)
+        .fold(0.0, f64::max);
+    let mut s = format!(
+        "ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ATOMS\n{}\nITEM: BOX BOUNDS ff ff pp\n0 {:e}\n{:e} {:e}\n-0.0005 0.0005\nITEM: ATOMS id type x y z radius vx vy omega frozen\n",
+        snap.disks.len(),
+        world.bottom_length() + cut,
+        -cut,
+        top.max(cut)
+    );
+    for (i, d) in snap.disks.iter().enumerate() {
+        let _ = writeln!(
+            s,
+            "{} 1 {:e} {:e} 0 {:e} {:e} {:e} {:e} {}",
+            snap.ids[i], d.x, d.y, d.radius, vx[i], vy[i], omega[i], snap.frozen[i] as u8
+        );
+    }
+    std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .and_then(|mut f| f.write_all(s.as_bytes()))
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
+}
+
+/// On resume: drops the snapshots written after the checkpoint's step (they are written again).
+fn trim_dump(path: &std::path::Path, step: u64) -> Result<(), Failure> {
+    let Ok(text) = std::fs::read_to_string(path) else {
+        return Ok(());
+    };
+    let mut keep = text.len();
+    let mut at = 0;
+    while let Some(i) = text[at..].find("ITEM: TIMESTEP\n") {
+        let start = at + i;
+        let rest = &text[start + 15..];
+        let s: u64 = rest
+            .lines()
+            .next()
+            .and_then(|l| l.trim().parse().ok())
+            .unwrap_or(0);
+        if s > step {
+            keep = start;
+            break;
+        }
+        at = start + 15;
+    }
+    if keep < text.len() {
+        std::fs::write(path, &text[..keep])
+            .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))?;
     }
     Ok(())
 }
