@@ -458,10 +458,11 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         if checkpoint_path.is_some() {
             n = n.min(next_checkpoint - world.step_count());
         }
-        if let (Some(_), e) = (&opts.out, opts.snapshot_every) {
-            if e > 0 {
-                n = n.min((world.step_count() / e + 1) * e - world.step_count());
-            }
+        if let (Some(_), Some(q)) = (
+            &opts.out,
+            world.step_count().checked_div(opts.snapshot_every),
+        ) {
+            n = n.min((q + 1) * opts.snapshot_every - world.step_count());
         }
         let before = world.particle_count() as f64;
         observer.advance(&mut world, n)?;
