@@ -28,6 +28,7 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
+sys.dont_write_bytecode = True
 sys.path.insert(0, HERE)
 import model as M  # noqa: E402
 
@@ -176,10 +177,152 @@ def lammps_oblique(exe, work):
                     rows)
 
 
+
+# ----------------------------------------------------------------------------- LIGGGHTS
+
+
+def liggghts_version(exe, work):
+    p = subprocess.run([exe, "-in", "/dev/null", "-log", "none"], cwd=work, env=ENV,
+                       capture_output=True, text=True)
+    for line in p.stdout.splitlines():
+        if line.startswith("LIGGGHTS (Version"):
+            return line.strip()
+    return "LIGGGHTS (unknown version)"
+
+
+def liggghts_vars(wall, v, vt, mup, muw):
+    """LIGGGHTS's hertz model takes a restitution coefficient and derives a damping
+    -2 sqrt(5/6) beta sqrt(S_n m*) (beta from ln e) that keeps e independent of the speed; the
+    paper's value at its calibration point (two mean grains, 0.5 m/s) is typed in."""
+    return {"wall": wall, "d": M.D_MEAN, "rho": M.RHO, "v": v, "vt": vt, "youngs": M.E,
+            "poisson": M.NU, "e": M.RESTITUTION, "mup": mup, "muw": muw, "dt": M.DT,
+            "nsteps": 300}
+
+
+def liggghts_run_collision(exe, work, tag, vars_):
+    out = os.path.join(work, f"{tag}.txt")
+    cmd = [exe, "-in", os.path.join(HERE, "liggghts", "collision.in"), "-log", "none"]
+    for k, val in vars_.items():
+        cmd += ["-var", k, repr(val) if isinstance(val, float) else str(val)]
+    cmd += ["-var", "out", out]
+    run(cmd, work, os.path.join(work, f"{tag}.log"))
+    return read_trace(out), cmd
+
+
+def read_trace(path):
+    rows = []
+    with open(path) as f:
+        for line in f:
+            if not line.startswith("#"):
+                rows.append([float(x) for x in line.split()])
+    return rows
+
+
+def collisions_generic(peer, version, runner, make_vars, work):
+    rows, commands = [], []
+    for mode in ("pair", "wall"):
+        for v in SPEEDS:
+            trace, cmd = runner(work, f"{mode}_{v}", make_vars(mode, v, 0.0, 0.0, 0.0))
+            n, e, _, _ = analyse_collision(trace, mode, M.D_MEAN, v)
+            rows.append([mode, v, n, e])
+            if not commands:
+                commands.append(shorten(cmd, work))
+    params = make_vars("pair", 0.5, 0.0, 0.0, 0.0)
+    write_reference(f"collisions_{peer}.txt", peer, version, commands, params,
+                    ["kind", "speed_m_s", "contact_steps", "restitution"], rows)
+
+
+def oblique_generic(peer, version, runner, make_vars, work):
+    rows, commands = [], []
+    for vt in OBLIQUE_VT:
+        trace, cmd = runner(work, f"obl_{vt}", make_vars("wall", 0.5, vt, M.MU_PARTICLE, M.MU_WALL))
+        n, e, vy, w = analyse_collision(trace, "wall", M.D_MEAN, 0.5, vt)
+        rows.append(["wall", 0.5, vt, n, e, vy, w])
+        if not commands:
+            commands.append(shorten(cmd, work))
+    params = make_vars("wall", 0.5, 0.0, M.MU_PARTICLE, M.MU_WALL)
+    write_reference(f"oblique_{peer}.txt", peer, version, commands, params,
+                    ["kind", "vn_m_s", "vt_m_s", "contact_steps", "restitution", "vt_after",
+                     "omega_after"], rows)
+
+
+def shorten(cmd, work):
+    return " ".join(str(c) for c in cmd).replace(HERE, "ctests/peers").replace(work, "$WORK")
+
+
+def liggghts_collisions(exe, work):
+    collisions_generic("liggghts", liggghts_version(exe, work),
+                       lambda w, t, v: liggghts_run_collision(exe, w, t, v),
+                       lambda mode, v, vt, mup, muw: liggghts_vars(int(mode == "wall"), v, vt, mup, muw),
+                       work)
+
+
+def liggghts_oblique(exe, work):
+    oblique_generic("liggghts", liggghts_version(exe, work),
+                    lambda w, t, v: liggghts_run_collision(exe, w, t, v),
+                    lambda mode, v, vt, mup, muw: liggghts_vars(int(mode == "wall"), v, vt, mup, muw),
+                    work)
+
+
+# ----------------------------------------------------------------------------- YADE
+
+
+def yade_version(exe):
+    out = subprocess.run([exe, "--version"], env=ENV, capture_output=True, text=True).stdout
+    for line in out.splitlines():
+        if line.startswith("Yade version"):
+            return "YADE " + line.split(":", 1)[1].strip()
+    return "YADE (unknown version)"
+
+
+def yade_vars(wall, v, vt, mup, muw):
+    """Hertz-Mindlin takes the normal restitution en and derives a damping that keeps it
+    independent of the speed; the paper's value at its calibration point is typed in."""
+    return {"wall": wall, "d": M.D_MEAN, "rho": M.RHO, "v": v, "vt": vt, "youngs": M.E,
+            "poisson": M.NU, "e": M.RESTITUTION, "mup": mup, "muw": muw, "dt": M.DT,
+            "nsteps": 300}
+
+
+def yade_run_script(exe, work, tag, script, vars_):
+    import json
+
+    vars_ = dict(vars_, out=os.path.join(work, f"{tag}.txt"))
+    pfile = os.path.join(work, f"{tag}.json")
+    with open(pfile, "w") as f:
+        json.dump(vars_, f)
+    cmd = [exe, "-n", "-x", os.path.join(HERE, "yade", script)]
+    env = dict(ENV, PEERS_PARAMS=pfile)
+    with open(os.path.join(work, f"{tag}.log"), "w") as f:
+        p = subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({p.returncode}), see {tag}.log")
+    return vars_["out"], ["PEERS_PARAMS=<json of the params below>"] + cmd
+
+
+def yade_run_collision(exe, work, tag, vars_):
+    out, cmd = yade_run_script(exe, work, tag, "collision.py", vars_)
+    return read_trace(out), cmd
+
+
+def yade_collisions(exe, work):
+    collisions_generic("yade", yade_version(exe),
+                       lambda w, t, v: yade_run_collision(exe, w, t, v),
+                       lambda mode, v, vt, mup, muw: yade_vars(int(mode == "wall"), v, vt, mup, muw),
+                       work)
+
+
+def yade_oblique(exe, work):
+    oblique_generic("yade", yade_version(exe),
+                    lambda w, t, v: yade_run_collision(exe, w, t, v),
+                    lambda mode, v, vt, mup, muw: yade_vars(int(mode == "wall"), v, vt, mup, muw),
+                    work)
+
 # ----------------------------------------------------------------------------- driver
 
 PEERS = {
     "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique}),
+    "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique}),
+    "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
 }
 BENCHES = ["collisions", "oblique", "static", "pile", "dipoles"]
 
