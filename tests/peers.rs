@@ -109,3 +109,10 @@ fn collisions_match_the_peers() {
     let out = build_and_run("peer_collisions");
     assert!(out.contains("peer_collisions: all checks passed"), "{out}");
 }
+
+/// About 45 s in a release build: 4 × 200 000 steps of 171 grains.
+#[test]
+fn static_pile_matches_lammps_statistically() {
+    let out = build_and_run("peer_static");
+    assert!(out.contains("peer_static: all checks passed"), "{out}");
+}

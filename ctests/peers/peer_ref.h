@@ -20,7 +20,7 @@ typedef struct {
 } peer_ref;
 
 /* Loads dir/name into *r (static storage is the caller's); r->found = 0 if the file is absent. */
-static void ref_load(peer_ref *r, const char *dir, const char *name) {
+static inline void ref_load(peer_ref *r, const char *dir, const char *name) {
     char path[1024], line[4096];
     snprintf(path, sizeof path, "%s/%s", dir, name);
     memset(r, 0, sizeof *r);
@@ -47,7 +47,7 @@ static void ref_load(peer_ref *r, const char *dir, const char *name) {
 }
 
 /* The value of "# param name = value" in dir/name, or NAN. */
-static double ref_param(const char *dir, const char *file, const char *name) {
+static inline double ref_param(const char *dir, const char *file, const char *name) {
     char path[1024], line[4096], key[128];
     snprintf(path, sizeof path, "%s/%s", dir, file);
     snprintf(key, sizeof key, "# param %s = ", name);

@@ -317,10 +317,82 @@ def yade_oblique(exe, work):
                     lambda mode, v, vt, mup, muw: yade_vars(int(mode == "wall"), v, vt, mup, muw),
                     work)
 
+
+# ----------------------------------------------------------------------------- static pile
+
+STATIC_CONFIGS = 4
+STATIC_COLS, STATIC_ROWS = 8, 15
+STATIC_BASE = 51  # spans 0 .. 40.8 mm = 51 mean diameters
+STATIC_STEPS = 200000  # 1 s: the column collapses in ~0.05 s; the heap is at rest well before the end
+
+
+def static_initial(k):
+    """Initial configuration k (committed; made once, never regenerated if present): a base of
+    STATIC_BASE grains of 0.8 mm on y = 0.4 mm, 0.8001 mm apart (base = 1: frozen on magpile's
+    sticky bottom, not integrated in LAMMPS), and above it a grid of STATIC_COLS x STATIC_ROWS
+    grains, 1 mm apart with 0.05 mm jitter, diameters the mean of 4 uniform draws in
+    [0.7, 0.9] mm, all at rest. Python's own generator with seed 1000 + k. (A flat frictional
+    floor would not do: without rolling friction a disc rolls on it for ever.)"""
+    import random
+
+    path = os.path.join(REF, f"static_initial_{k}.txt")
+    if not os.path.exists(path):
+        rnd = random.Random(1000 + k)
+        with open(path, "w") as f:
+            f.write(f"# static pile, initial configuration {k}: x y diameter (m) base, at rest\n")
+            f.write("# made by ctests/peers/run_peers.py (random.Random(%d)); kept fixed\n" % (1000 + k))
+            for i in range(STATIC_BASE):
+                f.write(f"{0.4e-3 + 0.8001e-3 * i!r} {0.4e-3!r} {0.8e-3!r} 1\n")
+            for row in range(STATIC_ROWS):
+                for col in range(STATIC_COLS):
+                    d = sum(rnd.uniform(0.7e-3, 0.9e-3) for _ in range(4)) / 4
+                    x = 0.5e-3 + col * 1.0e-3 + rnd.uniform(-0.05e-3, 0.05e-3)
+                    y = 0.5e-3 + row * 1.0e-3 + rnd.uniform(-0.05e-3, 0.05e-3)
+                    y += 1.0e-3
+                    f.write(f"{x!r} {y!r} {d!r} 0\n")
+    return [[float(t) for t in line.split()] for line in open(path) if not line.startswith("#")]
+
+
+def lammps_static(exe, work):
+    version = lammps_version(exe)
+    m_mean = M.mass(M.D_MEAN)
+    for k in range(STATIC_CONFIGS):
+        grains = static_initial(k)
+        atoms = os.path.join(work, f"atoms_{k}.in")
+        with open(atoms, "w") as f:
+            for i, (x, y, d, base) in enumerate(grains, 1):
+                f.write(f"create_atoms {1 + int(base)} single {x!r} {y!r} 0.0\n")
+                f.write(f"set atom {i} diameter {d!r} mass {M.mass(d)!r}\n")
+        vars_ = {"kn": M.KN, "etap": 2 * M.E_STAR * damping() / (m_mean / 2),
+                 "etaw": 2 * M.E_STAR * damping() / m_mean, "xgt": lammps_xgt(),
+                 "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT,
+                 "nsteps": STATIC_STEPS}
+        out = os.path.join(work, f"final_{k}.txt")
+        cmd = [exe, "-in", os.path.join(HERE, "lammps", "static.in"), "-log", os.path.join(work, f"log_{k}"),
+               "-screen", "none"]
+        for key, val in vars_.items():
+            cmd += ["-var", key, repr(val) if isinstance(val, float) else str(val)]
+        cmd += ["-var", "atoms", atoms, "-var", "out", out]
+        run(cmd, work, os.path.join(work, f"static_{k}.out"))
+        rows = {}
+        lines = open(out).read().splitlines()
+        start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+        for line in lines[start:]:
+            t = line.split()
+            rows[int(t[0])] = [float(t[1]), float(t[2]), float(t[3]), float(t[4]), float(t[5])]
+        ordered = [[i] + rows[i] for i in sorted(rows)]
+        vmax = max(math.hypot(r[4], r[5]) for r in ordered)
+        write_reference(f"static_lammps_{k}.txt", "lammps", version, [shorten(cmd, work)],
+                        dict(vars_, initial=f"static_initial_{k}.txt", max_speed_end=vmax),
+                        ["id", "x", "y", "r", "vx", "vy"], ordered,
+                        notes=["one row per grain still in the box; id = line of the initial file "
+                               "(from 1); grains that rolled off the base's end left the box"])
+
 # ----------------------------------------------------------------------------- driver
 
 PEERS = {
-    "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique}),
+    "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique,
+                       "static": lammps_static}),
     "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique}),
     "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
 }

@@ -1,0 +1,183 @@
+/* Benchmark 3 of docs/peers.md: a static pile. 120 grains fall from a grid onto a base of 51
+ * grains (frozen on magpile's sticky bottom; never integrated in LAMMPS) beside the left wall
+ * and settle for 1 s. The four initial configurations are committed
+ * (reference/static_initial_<k>.txt); LAMMPS's final states are reference/static_lammps_<k>.txt.
+ * Both final states go through the same statistics here: the dynamics is chaotic, so grain
+ * positions cannot be compared one by one, only the distributions.
+ *
+ *   usage: peer_static <reference dir> */
+#include "check.h"
+#include "peer_ref.h"
+
+#define NCONF 4
+#define NSTEPS 200000
+#define MAXG 256
+
+typedef struct {
+    double ycm, runout, coordination, force, wall_contacts, lost, speed;
+} stats;
+#define NQ 7
+
+static const char *NAMES[] = {"centre of mass height (mm)", "runout max(x+r) (mm)",
+                              "contacts per grain",         "mean normal force (uN)",
+                              "grains on the left wall",    "grains off the base's end",
+                              "max speed on the pile (m/s)"};
+
+/* Statistics of the mobile grains (base[i] == 0) still on the pile (y > 0; the others rolled
+ * off the base's end: counted, LAMMPS dropped them with the box). Normal force from the overlap
+ * by the static Hertz law k delta^1.5, the same for both codes (damping is nil at rest). */
+static stats measure(int n, const double *x, const double *y, const double *r, const int *base,
+                     const double *vx, const double *vy) {
+    stats s = {0, 0, 0, 0, 0, 120, 0};
+    double e_star = 1.5e7 / (2 * (1 - 0.09));
+    int mobile = 0, contacts = 0;
+    for (int i = 0; i < n; i++) {
+        if (base[i] || y[i] < 0) continue;
+        mobile++;
+        s.lost -= 1;
+        s.ycm += y[i];
+        if (x[i] + r[i] > s.runout) s.runout = x[i] + r[i];
+        if (x[i] < r[i]) s.wall_contacts += 1;
+        double v = hypot(vx[i], vy[i]);
+        if (v > s.speed) s.speed = v;
+        for (int j = 0; j < n; j++) {
+            if (j == i || y[j] < 0) continue;
+            double d = hypot(x[j] - x[i], y[j] - y[i]);
+            double overlap = r[i] + r[j] - d;
+            if (overlap <= 0) continue;
+            s.coordination += 1;
+            /* each mobile-mobile contact is seen twice, each mobile-base contact once: count
+             * forces per contact */
+            if (!base[j] && j < i) continue;
+            double reff = r[i] * r[j] / (r[i] + r[j]);
+            s.force += 4.0 / 3.0 * e_star * sqrt(reff) * pow(overlap, 1.5);
+            contacts++;
+        }
+    }
+    s.ycm = s.ycm / mobile * 1e3;
+    s.runout *= 1e3;
+    s.coordination /= mobile;
+    s.force = contacts ? s.force / contacts * 1e6 : 0;
+    return s;
+}
+
+static double field(const stats *s, int k) {
+    const double *p = &s->ycm;
+    return p[k];
+}
+
+int main(int argc, char **argv) {
+    if (argc < 2) {
+        fprintf(stderr, "usage: %s <reference dir>\n", argv[0]);
+        return 2;
+    }
+    const char *dir = argv[1];
+    static peer_ref init, ref;
+    stats mag[NCONF], lmp[NCONF];
+    int have_lammps = 1;
+    for (int k = 0; k < NCONF; k++) {
+        char name[64];
+        snprintf(name, sizeof name, "static_initial_%d.txt", k);
+        ref_load(&init, dir, name);
+        CHECK(init.found);
+        if (!init.found) return check_done("peer_static");
+        int n = init.rows;
+        CHECK(n == 171 && n <= MAXG);
+        magpile_config c;
+        OK(magpile_config_empty(&c));
+        c.gravity = 9.8;
+        c.left_wall = 1;
+        c.bottom_mode = MAGPILE_BOTTOM_STICKY;
+        c.bottom_length_diameters = 51.0; /* 40.8 mm: the base's length */
+        magpile_sim *sim;
+        OK(magpile_sim_create(&c, &sim));
+        static int base[MAXG];
+        for (int i = 0; i < n; i++) {
+            base[i] = (int)init.v[i][3];
+            OK(magpile_sim_add_particle(sim, init.v[i][0], init.v[i][1], 0, 0, 0, init.v[i][2],
+                                        NULL));
+        }
+        OK(magpile_sim_step(sim, NSTEPS));
+        uint64_t count, frozen;
+        OK(magpile_sim_get_particle_count(sim, &count));
+        OK(magpile_sim_get_frozen_count(sim, &frozen));
+        /* The base is frozen at once; no falling grain reaches the bottom through it. */
+        CHECK(count == (uint64_t)n);
+        CHECK(frozen == 51);
+        static double pos[2 * MAXG], vel[2 * MAXG], dia[MAXG], x[MAXG], y[MAXG], r[MAXG],
+            vx[MAXG], vy[MAXG];
+        static uint64_t ids[MAXG];
+        size_t needed;
+        OK(magpile_sim_get_positions(sim, pos, 2 * MAXG, &needed));
+        OK(magpile_sim_get_velocities(sim, vel, 2 * MAXG, &needed));
+        OK(magpile_sim_get_diameters(sim, dia, MAXG, &needed));
+        OK(magpile_sim_get_ids(sim, ids, MAXG, &needed));
+        /* ids are given in insertion order from 0 or 1; order the arrays by id. */
+        uint64_t id0 = ids[0];
+        for (int i = 0; i < n; i++)
+            if (ids[i] < id0) id0 = ids[i];
+        for (int i = 0; i < n; i++) {
+            int j = (int)(ids[i] - id0);
+            x[j] = pos[2 * i];
+            y[j] = pos[2 * i + 1];
+            vx[j] = vel[2 * i];
+            vy[j] = vel[2 * i + 1];
+            r[j] = dia[i] / 2;
+        }
+        mag[k] = measure(n, x, y, r, base, vx, vy);
+        magpile_sim_free(sim);
+
+        snprintf(name, sizeof name, "static_lammps_%d.txt", k);
+        ref_load(&ref, dir, name);
+        if (!ref.found) {
+            have_lammps = 0;
+            continue;
+        }
+        /* LAMMPS rows are (id from 1, x, y, r, vx, vy) of the grains left in its box. */
+        static int lbase[MAXG];
+        int m = 0;
+        for (int i = 0; i < ref.rows && m < MAXG; i++, m++) {
+            int id = (int)ref.v[i][0];
+            CHECK(id >= 1 && id <= n);
+            lbase[m] = base[id - 1];
+            x[m] = ref.v[i][1];
+            y[m] = ref.v[i][2];
+            r[m] = ref.v[i][3];
+            vx[m] = ref.v[i][4];
+            vy[m] = ref.v[i][5];
+        }
+        lmp[k] = measure(m, x, y, r, lbase, vx, vy);
+    }
+    printf("benchmark 3: static pile, %d configurations of 120 grains on a 51-grain base, 1 s\n",
+           NCONF);
+    printf("%-28s | %-22s | %-22s\n", "quantity", "magpile mean +- se", "lammps mean +- se");
+    for (int q = 0; q < NQ; q++) {
+        double mm = 0, ml = 0, vm = 0, vl = 0;
+        for (int k = 0; k < NCONF; k++) {
+            mm += field(&mag[k], q) / NCONF;
+            ml += field(&lmp[k], q) / NCONF;
+        }
+        for (int k = 0; k < NCONF; k++) {
+            vm += pow(field(&mag[k], q) - mm, 2) / (NCONF - 1);
+            vl += pow(field(&lmp[k], q) - ml, 2) / (NCONF - 1);
+        }
+        double sm = sqrt(vm / NCONF), sl = sqrt(vl / NCONF);
+        printf("%-28s | %10.4g +- %-8.2g | %10.4g +- %-8.2g\n", NAMES[q], mm, sm, ml, sl);
+        if (!have_lammps) continue;
+        if (q == NQ - 1) {
+            /* Both at rest: the largest speed is far below anything that would move a grain. */
+            CHECK(mm < 1e-3);
+            CHECK(ml < 1e-3);
+            continue;
+        }
+        /* Same contact law and walls; the codes differ only in dynamic terms (slip damping
+         * constant vs proportional to the contact radius; LAMMPS's one damping eta for all
+         * sizes, i.e. m* of two mean grains, +-12 % off for the actual masses), which decide
+         * which of the many static states is reached but not their statistics. The means
+         * must agree within three standard errors of their difference (4 configurations
+         * each). */
+        CHECK(fabs(mm - ml) <= 3 * sqrt(sm * sm + sl * sl) + 1e-12);
+    }
+    if (!have_lammps) printf("lammps: no reference files static_lammps_<k>.txt, compared nothing\n");
+    return check_done("peer_static");
+}
