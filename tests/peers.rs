@@ -116,3 +116,9 @@ fn static_pile_matches_lammps_statistically() {
     let out = build_and_run("peer_static");
     assert!(out.contains("peer_static: all checks passed"), "{out}");
 }
+
+#[test]
+fn dipole_forces_match_lammps() {
+    let out = build_and_run("peer_dipoles");
+    assert!(out.contains("peer_dipoles: all checks passed"), "{out}");
+}

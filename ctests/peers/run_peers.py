@@ -388,11 +388,53 @@ def lammps_static(exe, work):
                         notes=["one row per grain still in the box; id = line of the initial file "
                                "(from 1); grains that rolled off the base's end left the box"])
 
+
+# ----------------------------------------------------------------------------- dipoles
+
+DIPOLE_F = 1.0
+DIPOLE_R = [1.01, 1.5, 3.0, 6.0]  # centre distance / D (cutoff 6.25 D)
+DIPOLE_THETA = [0.0, 30.0, 54.7356103172, 90.0, 150.0]  # degrees from the vertical
+LAMMPS_QQR2E_SI = 8.9876e9  # 1/(4 pi eps0) as LAMMPS's "units si" has it
+
+
+def lammps_dipoles(exe, work):
+    version = lammps_version(exe)
+    d = M.D_MEAN
+    mag = math.sqrt(DIPOLE_F / 1e-7 * M.RHO * M.G * d / math.pi)  # the paper's M(f)
+    s_moment = mag * math.pi * d ** 3 / 6
+    p = s_moment * math.sqrt(1e-7 / LAMMPS_QQR2E_SI)
+    rows, commands = [], []
+    for rr in DIPOLE_R:
+        for th in DIPOLE_THETA:
+            x2 = rr * d * math.sin(math.radians(th))
+            y2 = rr * d * math.cos(math.radians(th))
+            out = os.path.join(work, f"d_{rr}_{th}.txt")
+            vars_ = {"x2": x2, "y2": y2, "d": d, "m": M.mass(d), "p": p, "cut": 6.25 * d,
+                     "out": out}
+            cmd = [exe, "-in", os.path.join(HERE, "lammps", "dipoles.in"), "-log", "none",
+                   "-screen", "none"]
+            for key, val in vars_.items():
+                cmd += ["-var", key, repr(val) if isinstance(val, float) else str(val)]
+            run(cmd, work, out + ".log")
+            lines = open(out).read().splitlines()
+            start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+            atoms = {int(l.split()[0]): [float(t) for t in l.split()[1:]] for l in lines[start:]}
+            fx, fy, _, _, _, tz = atoms[2]
+            rows.append([rr, th, x2, y2, fx, fy, tz])
+            if not commands:
+                commands.append(shorten(cmd, work))
+    write_reference("dipoles_lammps.txt", "lammps", version, commands,
+                    {"f": DIPOLE_F, "magnetization": mag, "moment_S": s_moment,
+                     "lammps_moment_p": p, "qqr2e": LAMMPS_QQR2E_SI, "d": d},
+                    ["r_over_d", "theta_deg", "x2", "y2", "fx2", "fy2", "torque_z2"], rows,
+                    notes=["force and torque on grain 2 from grain 1 at the origin, both moments "
+                           "vertical; magpile has no dipole torque"])
+
 # ----------------------------------------------------------------------------- driver
 
 PEERS = {
     "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique,
-                       "static": lammps_static}),
+                       "static": lammps_static, "dipoles": lammps_dipoles}),
     "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique}),
     "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
 }
