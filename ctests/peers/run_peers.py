@@ -430,11 +430,61 @@ def lammps_dipoles(exe, work):
                     notes=["force and torque on grain 2 from grain 1 at the origin, both moments "
                            "vertical; magpile has no dipole torque"])
 
+
+# ----------------------------------------------------------------------------- pile
+
+PILE_INSERTIONS = int(os.environ.get("PEERS_PILE_INSERTIONS", "1000"))
+PILE_SEED = 20051
+
+
+def lammps_pile(exe, work):
+    """Set (a) at f = 0, shortened to PILE_INSERTIONS insertions (the paper: 12000)."""
+    import json
+
+    version = lammps_version(exe)
+    py = "/usr/bin/python3"  # Debian's python3-lammps lives there
+    probe = subprocess.run([py, "-c", "import lammps, numpy"], capture_output=True, text=True)
+    if probe.returncode != 0:
+        raise RuntimeError("the pile needs Debian's python3-lammps and python3-numpy "
+                           "(apt-get install -y python3-lammps python3-numpy): " + probe.stderr[-300:])
+    # python3-lammps loads "liblammps.so", which only liblammps-dev provides; a link to the
+    # runtime library in the scratch directory does the same.
+    libdir = os.path.join(work, "lib")
+    os.makedirs(libdir, exist_ok=True)
+    os.symlink("/usr/lib/x86_64-linux-gnu/liblammps.so.0", os.path.join(libdir, "liblammps.so"))
+    m_mean = M.mass(M.D_MEAN)
+    params = {"kn": M.KN, "etap": 2 * M.E_STAR * damping() / (m_mean / 2),
+              "etaw": 2 * M.E_STAR * damping() / m_mean, "xgt": lammps_xgt(),
+              "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "rho": M.RHO,
+              "d_mean": M.D_MEAN, "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN,
+              "impact_speed": 0.5, "interval": 3000, "insertions": PILE_INSERTIONS,
+              "seed": PILE_SEED, "out": os.path.join(work, "pile"), "log": os.path.join(work, "log.lammps")}
+    pfile = os.path.join(work, "pile.json")
+    with open(pfile, "w") as f:
+        json.dump(params, f)
+    env = dict(ENV, PEERS_PARAMS=pfile,
+               LD_LIBRARY_PATH=libdir + ":" + os.environ.get("LD_LIBRARY_PATH", ""))
+    cmd = [py, os.path.join(HERE, "lammps", "pile.py")]
+    with open(os.path.join(work, "pile.out"), "w") as f:
+        p = subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT)
+    if p.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)} failed; see {work}/pile.out")
+    series = [[int(t) for t in l.split()] for l in open(params["out"] + "_series.txt")]
+    final = [[float(t) for t in l.split()] for l in open(params["out"] + "_final.txt")]
+    shown = {k: v for k, v in params.items() if k not in ("out", "log")}
+    commands = ["PEERS_PARAMS=<json of the params below> LD_LIBRARY_PATH=<dir with liblammps.so> "
+                + shorten(cmd, work)]
+    write_reference("pile_a_lammps_series.txt", "lammps", version, commands, shown,
+                    ["step", "grains_in_system", "frozen", "outflow_total"], series,
+                    notes=[f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"])
+    write_reference("pile_a_lammps_final.txt", "lammps", version, commands, shown,
+                    ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
+
 # ----------------------------------------------------------------------------- driver
 
 PEERS = {
     "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique,
-                       "static": lammps_static, "dipoles": lammps_dipoles}),
+                       "static": lammps_static, "pile": lammps_pile, "dipoles": lammps_dipoles}),
     "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique}),
     "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
 }
