@@ -1,7 +1,8 @@
 /* Benchmark 3 of docs/peers.md: a static pile. 120 grains fall from a grid onto a base of 51
- * grains (frozen on magpile's sticky bottom; never integrated in LAMMPS) beside the left wall
- * and settle for 1 s. The four initial configurations are committed
- * (reference/static_initial_<k>.txt); LAMMPS's final states are reference/static_lammps_<k>.txt.
+ * grains (frozen on magpile's sticky bottom; never integrated in the peers) beside the left
+ * wall and settle for 1 s. The four initial configurations are committed
+ * (reference/static_initial_<k>.txt); the peers' final states are
+ * reference/static_<peer>_<k>.txt (LAMMPS, LIGGGHTS).
  * Both final states go through the same statistics here: the dynamics is chaotic, so grain
  * positions cannot be compared one by one, only the distributions.
  *
@@ -73,8 +74,9 @@ int main(int argc, char **argv) {
     }
     const char *dir = argv[1];
     static peer_ref init, ref;
-    stats mag[NCONF], lmp[NCONF];
-    int have_lammps = 1;
+    static int base[MAXG];
+    static double x[MAXG], y[MAXG], r[MAXG], vx[MAXG], vy[MAXG];
+    stats mag[NCONF];
     for (int k = 0; k < NCONF; k++) {
         char name[64];
         snprintf(name, sizeof name, "static_initial_%d.txt", k);
@@ -91,7 +93,6 @@ int main(int argc, char **argv) {
         c.bottom_length_diameters = 51.0; /* 40.8 mm: the base's length */
         magpile_sim *sim;
         OK(magpile_sim_create(&c, &sim));
-        static int base[MAXG];
         for (int i = 0; i < n; i++) {
             base[i] = (int)init.v[i][3];
             OK(magpile_sim_add_particle(sim, init.v[i][0], init.v[i][1], 0, 0, 0, init.v[i][2],
@@ -104,15 +105,14 @@ int main(int argc, char **argv) {
         /* The base is frozen at once; no falling grain reaches the bottom through it. */
         CHECK(count == (uint64_t)n);
         CHECK(frozen == 51);
-        static double pos[2 * MAXG], vel[2 * MAXG], dia[MAXG], x[MAXG], y[MAXG], r[MAXG],
-            vx[MAXG], vy[MAXG];
+        static double pos[2 * MAXG], vel[2 * MAXG], dia[MAXG];
         static uint64_t ids[MAXG];
         size_t needed;
         OK(magpile_sim_get_positions(sim, pos, 2 * MAXG, &needed));
         OK(magpile_sim_get_velocities(sim, vel, 2 * MAXG, &needed));
         OK(magpile_sim_get_diameters(sim, dia, MAXG, &needed));
         OK(magpile_sim_get_ids(sim, ids, MAXG, &needed));
-        /* ids are given in insertion order from 0 or 1; order the arrays by id. */
+        /* ids are handed out in insertion order; order the arrays by id. */
         uint64_t id0 = ids[0];
         for (int i = 0; i < n; i++)
             if (ids[i] < id0) id0 = ids[i];
@@ -126,58 +126,72 @@ int main(int argc, char **argv) {
         }
         mag[k] = measure(n, x, y, r, base, vx, vy);
         magpile_sim_free(sim);
+    }
 
-        snprintf(name, sizeof name, "static_lammps_%d.txt", k);
-        ref_load(&ref, dir, name);
-        if (!ref.found) {
-            have_lammps = 0;
+    const char *peers[] = {"lammps", "liggghts"};
+    for (size_t p = 0; p < sizeof peers / sizeof peers[0]; p++) {
+        stats ps[NCONF];
+        int have = 1;
+        for (int k = 0; k < NCONF && have; k++) {
+            char name[64];
+            snprintf(name, sizeof name, "static_initial_%d.txt", k);
+            ref_load(&init, dir, name);
+            snprintf(name, sizeof name, "static_%s_%d.txt", peers[p], k);
+            ref_load(&ref, dir, name);
+            if (!ref.found) {
+                have = 0;
+                break;
+            }
+            /* Rows are (id from 1, x, y, r, vx, vy) of the grains left in the peer's box. */
+            static int pbase[MAXG];
+            int m = 0;
+            for (int i = 0; i < ref.rows && m < MAXG; i++, m++) {
+                int id = (int)ref.v[i][0];
+                CHECK(id >= 1 && id <= init.rows);
+                pbase[m] = (int)init.v[id - 1][3];
+                x[m] = ref.v[i][1];
+                y[m] = ref.v[i][2];
+                r[m] = ref.v[i][3];
+                vx[m] = ref.v[i][4];
+                vy[m] = ref.v[i][5];
+            }
+            ps[k] = measure(m, x, y, r, pbase, vx, vy);
+        }
+        if (!have) {
+            printf("%s: no reference files static_%s_<k>.txt, skipped\n", peers[p], peers[p]);
             continue;
         }
-        /* LAMMPS rows are (id from 1, x, y, r, vx, vy) of the grains left in its box. */
-        static int lbase[MAXG];
-        int m = 0;
-        for (int i = 0; i < ref.rows && m < MAXG; i++, m++) {
-            int id = (int)ref.v[i][0];
-            CHECK(id >= 1 && id <= n);
-            lbase[m] = base[id - 1];
-            x[m] = ref.v[i][1];
-            y[m] = ref.v[i][2];
-            r[m] = ref.v[i][3];
-            vx[m] = ref.v[i][4];
-            vy[m] = ref.v[i][5];
+        printf("benchmark 3: static pile, %d configurations of 120 grains on a 51-grain base, 1 s\n",
+               NCONF);
+        printf("%-28s | %-22s | %s mean +- se\n", "quantity", "magpile mean +- se", peers[p]);
+        for (int q = 0; q < NQ; q++) {
+            double mm = 0, ml = 0, vm = 0, vl = 0;
+            for (int k = 0; k < NCONF; k++) {
+                mm += field(&mag[k], q) / NCONF;
+                ml += field(&ps[k], q) / NCONF;
+            }
+            for (int k = 0; k < NCONF; k++) {
+                vm += pow(field(&mag[k], q) - mm, 2) / (NCONF - 1);
+                vl += pow(field(&ps[k], q) - ml, 2) / (NCONF - 1);
+            }
+            double sm = sqrt(vm / NCONF), sl = sqrt(vl / NCONF);
+            printf("%-28s | %10.4g +- %-8.2g | %10.4g +- %-8.2g\n", NAMES[q], mm, sm, ml, sl);
+            if (q == NQ - 1) {
+                /* Both (nearly) at rest. magpile's heaps still creep at up to ~5e-4 m/s after
+                 * 1 s where the peers' are still to 1e-12 (see docs/peers.md, an open question);
+                 * 1e-3 m/s, 1 % of the fall speed over one diameter, bounds "at rest" here. */
+                CHECK(mm < 1e-3);
+                CHECK(ml < 1e-3);
+                continue;
+            }
+            /* Same elastic law and walls; the codes differ only in dynamic terms (LAMMPS: slip
+             * damping proportional to the contact radius instead of constant, one damping eta
+             * for all sizes; LIGGGHTS: also a different normal damping and a 4x weaker slip
+             * damping), which decide which of the many static states is reached. The means
+             * must agree within three standard errors of their difference (4 configurations
+             * each). */
+            CHECK(fabs(mm - ml) <= 3 * sqrt(sm * sm + sl * sl) + 1e-12);
         }
-        lmp[k] = measure(m, x, y, r, lbase, vx, vy);
     }
-    printf("benchmark 3: static pile, %d configurations of 120 grains on a 51-grain base, 1 s\n",
-           NCONF);
-    printf("%-28s | %-22s | %-22s\n", "quantity", "magpile mean +- se", "lammps mean +- se");
-    for (int q = 0; q < NQ; q++) {
-        double mm = 0, ml = 0, vm = 0, vl = 0;
-        for (int k = 0; k < NCONF; k++) {
-            mm += field(&mag[k], q) / NCONF;
-            ml += field(&lmp[k], q) / NCONF;
-        }
-        for (int k = 0; k < NCONF; k++) {
-            vm += pow(field(&mag[k], q) - mm, 2) / (NCONF - 1);
-            vl += pow(field(&lmp[k], q) - ml, 2) / (NCONF - 1);
-        }
-        double sm = sqrt(vm / NCONF), sl = sqrt(vl / NCONF);
-        printf("%-28s | %10.4g +- %-8.2g | %10.4g +- %-8.2g\n", NAMES[q], mm, sm, ml, sl);
-        if (!have_lammps) continue;
-        if (q == NQ - 1) {
-            /* Both at rest: the largest speed is far below anything that would move a grain. */
-            CHECK(mm < 1e-3);
-            CHECK(ml < 1e-3);
-            continue;
-        }
-        /* Same contact law and walls; the codes differ only in dynamic terms (slip damping
-         * constant vs proportional to the contact radius; LAMMPS's one damping eta for all
-         * sizes, i.e. m* of two mean grains, +-12 % off for the actual masses), which decide
-         * which of the many static states is reached but not their statistics. The means
-         * must agree within three standard errors of their difference (4 configurations
-         * each). */
-        CHECK(fabs(mm - ml) <= 3 * sqrt(sm * sm + sl * sl) + 1e-12);
-    }
-    if (!have_lammps) printf("lammps: no reference files static_lammps_<k>.txt, compared nothing\n");
     return check_done("peer_static");
 }

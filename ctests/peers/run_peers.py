@@ -353,40 +353,74 @@ def static_initial(k):
     return [[float(t) for t in line.split()] for line in open(path) if not line.startswith("#")]
 
 
-def lammps_static(exe, work):
-    version = lammps_version(exe)
-    m_mean = M.mass(M.D_MEAN)
+def static_runs(peer, exe, work, atoms_line, make_cmd, vars_):
+    """Runs every static configuration through make_cmd(atoms file, out file) and keeps the
+    final states (id x y r vx vy) of the grains left in the box."""
+    version = lammps_version(exe) if peer == "lammps" else liggghts_version(exe, work)
     for k in range(STATIC_CONFIGS):
         grains = static_initial(k)
         atoms = os.path.join(work, f"atoms_{k}.in")
         with open(atoms, "w") as f:
             for i, (x, y, d, base) in enumerate(grains, 1):
-                f.write(f"create_atoms {1 + int(base)} single {x!r} {y!r} 0.0\n")
-                f.write(f"set atom {i} diameter {d!r} mass {M.mass(d)!r}\n")
-        vars_ = {"kn": M.KN, "etap": 2 * M.E_STAR * damping() / (m_mean / 2),
-                 "etaw": 2 * M.E_STAR * damping() / m_mean, "xgt": lammps_xgt(),
-                 "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT,
-                 "nsteps": STATIC_STEPS}
+                f.write(atoms_line(i, x, y, d, int(base)))
         out = os.path.join(work, f"final_{k}.txt")
-        cmd = [exe, "-in", os.path.join(HERE, "lammps", "static.in"), "-log", os.path.join(work, f"log_{k}"),
-               "-screen", "none"]
-        for key, val in vars_.items():
-            cmd += ["-var", key, repr(val) if isinstance(val, float) else str(val)]
-        cmd += ["-var", "atoms", atoms, "-var", "out", out]
+        cmd = make_cmd(atoms, out, k)
         run(cmd, work, os.path.join(work, f"static_{k}.out"))
         rows = {}
         lines = open(out).read().splitlines()
-        start = next(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+        start = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
         for line in lines[start:]:
             t = line.split()
             rows[int(t[0])] = [float(t[1]), float(t[2]), float(t[3]), float(t[4]), float(t[5])]
         ordered = [[i] + rows[i] for i in sorted(rows)]
         vmax = max(math.hypot(r[4], r[5]) for r in ordered)
-        write_reference(f"static_lammps_{k}.txt", "lammps", version, [shorten(cmd, work)],
+        write_reference(f"static_{peer}_{k}.txt", peer, version, [shorten(cmd, work)],
                         dict(vars_, initial=f"static_initial_{k}.txt", max_speed_end=vmax),
                         ["id", "x", "y", "r", "vx", "vy"], ordered,
                         notes=["one row per grain still in the box; id = line of the initial file "
                                "(from 1); grains that rolled off the base's end left the box"])
+
+
+def var_args(vars_):
+    out = []
+    for key, val in vars_.items():
+        out += ["-var", key, repr(val) if isinstance(val, float) else str(val)]
+    return out
+
+
+def lammps_static(exe, work):
+    m_mean = M.mass(M.D_MEAN)
+    vars_ = {"kn": M.KN, "etap": 2 * M.E_STAR * damping() / (m_mean / 2),
+             "etaw": 2 * M.E_STAR * damping() / m_mean, "xgt": lammps_xgt(),
+             "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT,
+             "nsteps": STATIC_STEPS}
+
+    def line(i, x, y, d, base):
+        return (f"create_atoms {1 + base} single {x!r} {y!r} 0.0\n"
+                f"set atom {i} diameter {d!r} mass {M.mass(d)!r}\n")
+
+    def cmd(atoms, out, k):
+        return ([exe, "-in", os.path.join(HERE, "lammps", "static.in"), "-log",
+                 os.path.join(work, f"log_{k}"), "-screen", "none"] + var_args(vars_)
+                + ["-var", "atoms", atoms, "-var", "out", out])
+
+    static_runs("lammps", exe, work, line, cmd, vars_)
+
+
+def liggghts_static(exe, work):
+    vars_ = {"youngs": M.E, "poisson": M.NU, "e": M.RESTITUTION, "mup": M.MU_PARTICLE,
+             "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "nsteps": STATIC_STEPS}
+
+    def line(i, x, y, d, base):
+        return (f"create_atoms {1 + base} single {x!r} {y!r} 0.0 units box\n"
+                f"set atom {i} diameter {d!r} density {M.RHO!r}\n")
+
+    def cmd(atoms, out, k):
+        return ([exe, "-in", os.path.join(HERE, "liggghts", "static.in"), "-log",
+                 os.path.join(work, f"log_{k}")] + var_args(vars_)
+                + ["-var", "atoms", atoms, "-var", "out", out])
+
+    static_runs("liggghts", exe, work, line, cmd, vars_)
 
 
 # ----------------------------------------------------------------------------- dipoles
@@ -485,7 +519,8 @@ def lammps_pile(exe, work):
 PEERS = {
     "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique,
                        "static": lammps_static, "pile": lammps_pile, "dipoles": lammps_dipoles}),
-    "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique}),
+    "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique,
+                              "static": liggghts_static}),
     "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
 }
 BENCHES = ["collisions", "oblique", "static", "pile", "dipoles"]
