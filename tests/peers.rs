@@ -70,6 +70,11 @@ fn run_checked(mut cmd: Command, what: &str) -> String {
 /// Compiles `ctests/peers/<name>.c` as C99 with warnings as errors, links libmagpile, runs it
 /// on the committed reference directory and returns its standard output.
 fn build_and_run(name: &str) -> String {
+    build_and_run_with(name, &[])
+}
+
+/// As [`build_and_run`], with extra arguments after the reference directory.
+fn build_and_run_with(name: &str, args: &[&str]) -> String {
     let target = format!(
         "{}-unknown-{}-gnu",
         std::env::consts::ARCH,
@@ -98,7 +103,7 @@ fn build_and_run(name: &str) -> String {
         .arg(&exe);
     run_checked(cmd, &format!("compiling {name}"));
     let mut run = Command::new(&exe);
-    run.arg(root().join("ctests/peers/reference"));
+    run.arg(root().join("ctests/peers/reference")).args(args);
     let out = run_checked(run, name);
     println!("{out}");
     out
@@ -121,4 +126,94 @@ fn static_pile_matches_lammps_statistically() {
 fn dipole_forces_match_lammps() {
     let out = build_and_run("peer_dipoles");
     assert!(out.contains("peer_dipoles: all checks passed"), "{out}");
+}
+
+/// Reads "x y r" lines (m), skipping `#` lines.
+fn read_disks(path: &Path) -> Vec<magpile::measure::Disk> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            magpile::measure::Disk {
+                x: v[0],
+                y: v[1],
+                radius: v[2],
+            }
+        })
+        .collect()
+}
+
+/// The paper's angle of repose (degrees) of a snapshot: weighted alpha shape with α = D̄²,
+/// top-surface selection, line fit (`magpile::measure`).
+fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
+    use magpile::measure::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
+    use magpile::measure::surface::{measure_surface, PileGeometry, SurfaceInput, SurfaceOptions};
+    let shape = AlphaShape::new(disks, default_alpha(disks), AlphaMode::General).unwrap();
+    let input = SurfaceInput {
+        disks,
+        frozen: None,
+        in_flight: None,
+        geometry: PileGeometry {
+            left_wall_x: 0.0,
+            bottom_y: 0.0,
+            bottom_length: 51.25 * 0.8e-3,
+        },
+    };
+    measure_surface(
+        &input,
+        &shape.boundary_vertices(),
+        &SurfaceOptions::default(),
+    )
+    .unwrap()
+    .angle_deg
+}
+
+/// The pile (benchmark 4): several minutes, so not run by default:
+/// `cargo test --release --test peers -- --ignored`. Besides the C program's checks, the angle
+/// of repose of the final snapshots (magpile's seeds and LAMMPS's run) is measured with
+/// magpile's own analysis and printed.
+#[test]
+#[ignore]
+fn pile_matches_lammps_statistically() {
+    let dir = profile_dir().join("ctests-peers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let prefix = dir.join("pile_magpile");
+    let out = build_and_run_with("peer_pile", &["3", prefix.to_str().unwrap()]);
+    assert!(out.contains("peer_pile: all checks passed"), "{out}");
+    let lammps = read_disks(&root().join("ctests/peers/reference/pile_a_lammps_final.txt"));
+    let angles: Vec<f64> = (1..=3)
+        .map(|s| angle_of_repose(&read_disks(&dir.join(format!("pile_magpile_{s}.txt")))))
+        .collect();
+    println!(
+        "angle of repose (deg): magpile seeds {angles:?}, lammps {:.2}",
+        angle_of_repose(&lammps)
+    );
+}
+
+/// Measures the angle of repose of "x y r" snapshot files with magpile's analysis:
+/// `PEERS_SNAPSHOTS=a.txt:b.txt cargo test --release --test peers -- --ignored
+/// angle_of_repose_of_snapshots --nocapture` (default: the committed LAMMPS snapshots).
+#[test]
+#[ignore]
+fn angle_of_repose_of_snapshots() {
+    let list = std::env::var("PEERS_SNAPSHOTS").unwrap_or_else(|_| {
+        let r = root().join("ctests/peers/reference");
+        ["pile_a_lammps_final.txt", "pile_a_lammps-gs_final.txt"]
+            .iter()
+            .map(|f| r.join(f))
+            .filter(|p| p.exists())
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect::<Vec<_>>()
+            .join(":")
+    });
+    for file in list.split(':').filter(|f| !f.is_empty()) {
+        let disks = read_disks(Path::new(file));
+        println!(
+            "{file}: {} grains, angle of repose {:.2} deg",
+            disks.len(),
+            angle_of_repose(&disks)
+        );
+    }
 }

@@ -471,9 +471,26 @@ PILE_INSERTIONS = int(os.environ.get("PEERS_PILE_INSERTIONS", "1000"))
 PILE_SEED = 20051
 
 
+def lammps_xgt_static():
+    """x for gamma_t = 0.02 kg/s at a resting contact instead: two mean grains pressed by five
+    grain weights (delta = (F/k)^(2/3) = 0.7 um, contact radius a = 12 um, 8 times less than at
+    the impact overlap lammps_xgt() uses). Peak gamma_t in a 0.5 m/s impact is then ~0.16 kg/s,
+    still below the explicit step's limit 3.5 gamma_t dt / m < 2 (1.4 for a mean grain)."""
+    d = M.D_MEAN
+    k = M.stiffness(d / 4)
+    delta = (5 * M.mass(d) * M.G / k) ** (2.0 / 3.0)
+    a_c = math.sqrt(d / 4 * delta)
+    return M.GAMMA_T / (2 * M.E_STAR * damping() * a_c)
+
+
 def lammps_pile(exe, work):
-    """Set (a) at f = 0, shortened to PILE_INSERTIONS insertions (the paper: 12000)."""
+    """Set (a) at f = 0, shortened to PILE_INSERTIONS insertions (the paper: 12000). With
+    PEERS_PILE_GAMMA=static the slip damping is matched at resting contacts (file suffix
+    "-gs"), otherwise at the impact overlap as in the other benchmarks."""
     import json
+
+    gamma_static = os.environ.get("PEERS_PILE_GAMMA", "impact") == "static"
+    suffix = "-gs" if gamma_static else ""
 
     version = lammps_version(exe)
     py = "/usr/bin/python3"  # Debian's python3-lammps lives there
@@ -488,7 +505,8 @@ def lammps_pile(exe, work):
     os.symlink("/usr/lib/x86_64-linux-gnu/liblammps.so.0", os.path.join(libdir, "liblammps.so"))
     m_mean = M.mass(M.D_MEAN)
     params = {"kn": M.KN, "etap": 2 * M.E_STAR * damping() / (m_mean / 2),
-              "etaw": 2 * M.E_STAR * damping() / m_mean, "xgt": lammps_xgt(),
+              "etaw": 2 * M.E_STAR * damping() / m_mean,
+              "xgt": lammps_xgt_static() if gamma_static else lammps_xgt(),
               "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "rho": M.RHO,
               "d_mean": M.D_MEAN, "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN,
               "impact_speed": 0.5, "interval": 3000, "insertions": PILE_INSERTIONS,
@@ -508,10 +526,10 @@ def lammps_pile(exe, work):
     shown = {k: v for k, v in params.items() if k not in ("out", "log")}
     commands = ["PEERS_PARAMS=<json of the params below> LD_LIBRARY_PATH=<dir with liblammps.so> "
                 + shorten(cmd, work)]
-    write_reference("pile_a_lammps_series.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_a_lammps{suffix}_series.txt", "lammps", version, commands, shown,
                     ["step", "grains_in_system", "frozen", "outflow_total"], series,
                     notes=[f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"])
-    write_reference("pile_a_lammps_final.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_a_lammps{suffix}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
 # ----------------------------------------------------------------------------- driver
