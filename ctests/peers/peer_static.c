@@ -2,7 +2,7 @@
  * grains (frozen on magpile's sticky bottom; never integrated in the peers) beside the left
  * wall and settle for 1 s. The four initial configurations are committed
  * (reference/static_initial_<k>.txt); the peers' final states are
- * reference/static_<peer>_<k>.txt (LAMMPS, LIGGGHTS).
+ * reference/static_<peer>_<k>.txt (LAMMPS, LIGGGHTS, YADE).
  * Both final states go through the same statistics here: the dynamics is chaotic, so grain
  * positions cannot be compared one by one, only the distributions.
  *
@@ -128,7 +128,7 @@ int main(int argc, char **argv) {
         magpile_sim_free(sim);
     }
 
-    const char *peers[] = {"lammps", "liggghts"};
+    const char *peers[] = {"lammps", "liggghts", "yade"};
     for (size_t p = 0; p < sizeof peers / sizeof peers[0]; p++) {
         stats ps[NCONF];
         int have = 1;
@@ -190,6 +190,16 @@ int main(int argc, char **argv) {
              * damping), which decide which of the many static states is reached. The means
              * must agree within three standard errors of their difference (4 configurations
              * each). */
+            if (strcmp(peers[p], "yade") == 0 && (q == 2 || q == 5)) {
+                /* YADE's Mindlin tangential spring is static friction, which magpile's sliding
+                 * law lacks (there every tangential load slips, slowly). Static friction holds
+                 * looser packings (frictional discs can be stable down to 3 contacts per grain,
+                 * sliding-only ones creep towards more) and stops grains rolling along the
+                 * base: both must come out lower in YADE, not equal (measured 3.26 against
+                 * 3.52 contacts, 1.5 against 4.5 grains off the end). */
+                CHECK(ml < mm);
+                continue;
+            }
             CHECK(fabs(mm - ml) <= 3 * sqrt(sm * sm + sl * sl) + 1e-12);
         }
     }

@@ -356,7 +356,8 @@ def static_initial(k):
 def static_runs(peer, exe, work, atoms_line, make_cmd, vars_):
     """Runs every static configuration through make_cmd(atoms file, out file) and keeps the
     final states (id x y r vx vy) of the grains left in the box."""
-    version = lammps_version(exe) if peer == "lammps" else liggghts_version(exe, work)
+    version = {"lammps": lambda: lammps_version(exe), "liggghts": lambda: liggghts_version(exe, work),
+               "yade": lambda: yade_version(exe)}[peer]()
     for k in range(STATIC_CONFIGS):
         grains = static_initial(k)
         atoms = os.path.join(work, f"atoms_{k}.in")
@@ -421,6 +422,24 @@ def liggghts_static(exe, work):
                 + ["-var", "atoms", atoms, "-var", "out", out])
 
     static_runs("liggghts", exe, work, line, cmd, vars_)
+
+
+def yade_static(exe, work):
+    import json
+
+    vars_ = {"youngs": M.E, "poisson": M.NU, "rho": M.RHO, "e": M.RESTITUTION,
+             "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "nsteps": STATIC_STEPS}
+
+    def line(i, x, y, d, base):
+        return ""  # YADE reads the initial file itself
+
+    def cmd(atoms, out, k):
+        pfile = os.path.join(work, f"static_{k}.json")
+        with open(pfile, "w") as f:
+            json.dump(dict(vars_, initial=os.path.join(REF, f"static_initial_{k}.txt"), out=out), f)
+        return ["env", f"PEERS_PARAMS={pfile}", exe, "-n", "-x", os.path.join(HERE, "yade", "static.py")]
+
+    static_runs("yade", exe, work, line, cmd, vars_)
 
 
 # ----------------------------------------------------------------------------- dipoles
@@ -539,7 +558,8 @@ PEERS = {
                        "static": lammps_static, "pile": lammps_pile, "dipoles": lammps_dipoles}),
     "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique,
                               "static": liggghts_static}),
-    "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique}),
+    "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique,
+                      "static": yade_static}),
 }
 BENCHES = ["collisions", "oblique", "static", "pile", "dipoles"]
 
