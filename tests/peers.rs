@@ -170,26 +170,38 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4): several minutes, so not run by default:
+/// The pile (benchmark 4), sets (a) and (b): several minutes each, so not run by default:
 /// `cargo test --release --test peers -- --ignored`. Besides the C program's checks, the angle
-/// of repose of the final snapshots (magpile's seeds and LAMMPS's run) is measured with
+/// of repose of the final snapshots (magpile's seeds and the LAMMPS runs) is measured with
 /// magpile's own analysis and printed.
 #[test]
 #[ignore]
 fn pile_matches_lammps_statistically() {
     let dir = profile_dir().join("ctests-peers");
     std::fs::create_dir_all(&dir).unwrap();
-    let prefix = dir.join("pile_magpile");
-    let out = build_and_run_with("peer_pile", &["3", prefix.to_str().unwrap()]);
-    assert!(out.contains("peer_pile: all checks passed"), "{out}");
-    let lammps = read_disks(&root().join("ctests/peers/reference/pile_a_lammps_final.txt"));
-    let angles: Vec<f64> = (1..=3)
-        .map(|s| angle_of_repose(&read_disks(&dir.join(format!("pile_magpile_{s}.txt")))))
-        .collect();
-    println!(
-        "angle of repose (deg): magpile seeds {angles:?}, lammps {:.2}",
-        angle_of_repose(&lammps)
-    );
+    let reference = root().join("ctests/peers/reference");
+    for set in ["a", "b"] {
+        let prefix = dir.join(format!("pile_{set}_magpile"));
+        let out = build_and_run_with("peer_pile", &["3", prefix.to_str().unwrap(), set]);
+        assert!(out.contains("peer_pile: all checks passed"), "{out}");
+        if out.contains("compared nothing") {
+            continue;
+        }
+        let angles: Vec<String> = (1..=3)
+            .map(|s| {
+                let disks = read_disks(&dir.join(format!("pile_{set}_magpile_{s}.txt")));
+                format!("{:.2}", angle_of_repose(&disks))
+            })
+            .collect();
+        println!("set ({set}) angle of repose (deg): magpile seeds {angles:?}");
+        for variant in ["-gs", ""] {
+            let file = reference.join(format!("pile_{set}_lammps{variant}_final.txt"));
+            if file.exists() {
+                let angle = angle_of_repose(&read_disks(&file));
+                println!("set ({set}) angle of repose (deg): lammps{variant} {angle:.2}");
+            }
+        }
+    }
 }
 
 /// Measures the angle of repose of "x y r" snapshot files with magpile's analysis:
@@ -200,13 +212,17 @@ fn pile_matches_lammps_statistically() {
 fn angle_of_repose_of_snapshots() {
     let list = std::env::var("PEERS_SNAPSHOTS").unwrap_or_else(|_| {
         let r = root().join("ctests/peers/reference");
-        ["pile_a_lammps_final.txt", "pile_a_lammps-gs_final.txt"]
-            .iter()
-            .map(|f| r.join(f))
-            .filter(|p| p.exists())
-            .map(|p| p.to_string_lossy().into_owned())
-            .collect::<Vec<_>>()
-            .join(":")
+        [
+            "pile_a_lammps_final.txt",
+            "pile_a_lammps-gs_final.txt",
+            "pile_b_lammps-gs_final.txt",
+        ]
+        .iter()
+        .map(|f| r.join(f))
+        .filter(|p| p.exists())
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(":")
     });
     for file in list.split(':').filter(|f| !f.is_empty()) {
         let disks = read_disks(Path::new(file));

@@ -6,7 +6,7 @@
  * gamma_t: at a resting contact ("-gs", what a pile's friction mostly is) or at the overlap of a
  * 0.5 m/s impact (as in benchmark 2; 8 times smaller at rest).
  *
- *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix]
+ *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b]
  *
  * With a prefix, each seed's final state is written to <prefix>_<seed>.txt as "x y r" lines
  * (m), the format of reference/pile_a_lammps*_final.txt, for the angle-of-repose analysis. */
@@ -19,7 +19,6 @@
 
 static const char *NAMES[] = {"grains in system at the end", "frozen on the bottom",
                               "outflow total", "insertion of the first outflow"};
-static const char *VARIANTS[] = {"pile_a_lammps-gs_series.txt", "pile_a_lammps_series.txt"};
 
 /* Observables of one LAMMPS series (rows: step, in system, frozen, outflow total); returns the
  * number of insertions, 0 if the file is absent. */
@@ -49,35 +48,41 @@ int main(int argc, char **argv) {
     const char *dir = argv[1];
     int seeds = argc > 2 ? atoi(argv[2]) : 3;
     if (seeds < 2 || seeds > MAXSEEDS) seeds = 3;
-    const char *prefix = argc > 3 ? argv[3] : NULL;
+    const char *prefix = argc > 3 && strcmp(argv[3], "-") != 0 ? argv[3] : NULL;
+    char set = argc > 4 ? argv[4][0] : 'a';
+    if (set != 'a' && set != 'b') set = 'a';
+    char variants[2][64];
+    snprintf(variants[0], sizeof variants[0], "pile_%c_lammps-gs_series.txt", set);
+    snprintf(variants[1], sizeof variants[1], "pile_%c_lammps_series.txt", set);
 
     double lq[2][NQ];
     int have[2] = {0, 0};
     long insertions = 0;
     for (int w = 0; w < 2; w++) {
-        long ins = load_series(dir, VARIANTS[w], lq[w]);
+        long ins = load_series(dir, variants[w], lq[w]);
         if (ins == 0) continue;
         if (insertions && ins != insertions) {
-            printf("%s: %ld insertions, not %ld: skipped\n", VARIANTS[w], ins, insertions);
+            printf("%s: %ld insertions, not %ld: skipped\n", variants[w], ins, insertions);
             continue;
         }
         insertions = ins;
         have[w] = 1;
     }
     if (!insertions) {
-        printf("lammps: no reference file pile_a_lammps*_series.txt, compared nothing\n");
+        printf("lammps: no reference file pile_%c_lammps*_series.txt, compared nothing\n", set);
         return check_done("peer_pile");
     }
 
     double mq[MAXSEEDS][NQ];
     for (int s = 0; s < seeds; s++) {
         magpile_config c;
-        OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c));
+        OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, 0.0, &c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         magpile_sim *sim;
         OK(magpile_sim_create(&c, &sim));
-        /* The LAMMPS driver's sampling: after step 1 + k * 3000, just before insertion k + 1. */
+        /* The LAMMPS driver's sampling: after step 1 + k * 3000, just before insertion k + 1
+         * (a gentle insertion may come late, the schedule stays). */
         OK(magpile_sim_step(sim, 1));
         mq[s][3] = -1;
         uint64_t n = 0, frozen = 0, out = 0;
@@ -108,9 +113,9 @@ int main(int argc, char **argv) {
         magpile_sim_free(sim);
     }
 
-    printf("benchmark 4: pile, set (a), f = 0, %ld insertions (the paper: 12000), %d magpile "
+    printf("benchmark 4: pile, set (%c), f = 0, %ld insertions (the paper: 12000), %d magpile "
            "seeds\n",
-           insertions, seeds);
+           set, insertions, seeds);
     printf("%-31s | %-19s | %-17s | %s\n", "quantity", "magpile mean +- sd", "lammps gamma@rest",
            "lammps gamma@impact");
     for (int q = 0; q < NQ; q++) {

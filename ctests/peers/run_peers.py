@@ -503,12 +503,16 @@ def lammps_xgt_static():
 
 
 def lammps_pile(exe, work):
-    """Set (a) at f = 0, shortened to PILE_INSERTIONS insertions (the paper: 12000). With
+    """Set (a) or (b) (PEERS_PILE_SET) at f = 0, shortened to PILE_INSERTIONS insertions (the
+    paper: 12000). With
     PEERS_PILE_GAMMA=static the slip damping is matched at resting contacts (file suffix
     "-gs"), otherwise at the impact overlap as in the other benchmarks."""
     import json
 
     gamma_static = os.environ.get("PEERS_PILE_GAMMA", "impact") == "static"
+    pile_set = os.environ.get("PEERS_PILE_SET", "a")
+    if pile_set not in ("a", "b"):
+        raise RuntimeError("PEERS_PILE_SET must be a or b")
     suffix = "-gs" if gamma_static else ""
 
     version = lammps_version(exe)
@@ -529,6 +533,7 @@ def lammps_pile(exe, work):
               "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "rho": M.RHO,
               "d_mean": M.D_MEAN, "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN,
               "impact_speed": 0.5, "interval": 3000, "insertions": PILE_INSERTIONS,
+              "mode": "fired" if pile_set == "a" else "gentle", "rest_speed": 0.05,
               "seed": PILE_SEED, "out": os.path.join(work, "pile"), "log": os.path.join(work, "log.lammps")}
     pfile = os.path.join(work, "pile.json")
     with open(pfile, "w") as f:
@@ -545,10 +550,10 @@ def lammps_pile(exe, work):
     shown = {k: v for k, v in params.items() if k not in ("out", "log")}
     commands = ["PEERS_PARAMS=<json of the params below> LD_LIBRARY_PATH=<dir with liblammps.so> "
                 + shorten(cmd, work)]
-    write_reference(f"pile_a_lammps{suffix}_series.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_{pile_set}_lammps{suffix}_series.txt", "lammps", version, commands, shown,
                     ["step", "grains_in_system", "frozen", "outflow_total"], series,
                     notes=[f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"])
-    write_reference(f"pile_a_lammps{suffix}_final.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_{pile_set}_lammps{suffix}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
 # ----------------------------------------------------------------------------- driver

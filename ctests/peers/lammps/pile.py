@@ -1,4 +1,4 @@
-"""The paper's pile, set (a) at f = 0, in LAMMPS (29Sep2021) through its Python module.
+"""The paper's pile at f = 0, set (a) or (b), in LAMMPS (29Sep2021) through its Python module.
 
 Run by ctests/peers/run_peers.py with Debian's /usr/bin/python3 (python3-lammps) and the
 parameters in the JSON file named by $PEERS_PARAMS. The contact law is collision.in's; what the
@@ -11,6 +11,11 @@ paper's geometry needs beyond stock LAMMPS is done here:
   4 uniform draws in [0.7, 0.9] mm, centre at x = d/2 + U[0, d] from the wall, one mean diameter
   above the support height y* of its column, moving down at sqrt(0.5^2 - 2 g D) so that it hits
   the pile at 0.5 m/s. Python's random.Random(seed) draws (a different stream than magpile's).
+* gentle insertion (set b, "mode": "gentle"): the grain is laid at rest at y* instead, and the
+  insertion waits while the grain defining y* is not at rest (not frozen, or touching nothing,
+  or faster than 0.05 m/s), re-checked every 10 steps (magpile: every step; single-step runs
+  cost ~1 ms each in LAMMPS, and a 50 us later laying changes nothing); a late insertion keeps
+  the fixed schedule.
 * removal: grains farther than the cutoff 6.25 D from (L, 0) on its right are deleted at each
   insertion (magpile: every step; such a grain has fallen past the edge and touches nothing).
 
@@ -129,36 +134,77 @@ def remove_far():
         outflow += len(gone)
 
 
-def insert():
+def draw():
     d = sum(rnd.uniform(0.7e-3, 0.9e-3) for _ in range(4)) / 4
+    return d, 0.5 * d + rnd.uniform(0.0, 1.0) * d
+
+
+def resting(j, x, r, t, v):
+    """magpile's rule for the grain defining y*: frozen, or touching something and slower than
+    the rest speed."""
+    if t[j] == 2:
+        return True
+    if math.hypot(v[j, 0], v[j, 1]) > P["rest_speed"]:
+        return False
+    if x[j, 0] < r[j]:
+        return True
+    dist = np.hypot(x[:, 0] - x[j, 0], x[:, 1] - x[j, 1])
+    touching = dist < r + r[j]
+    touching[j] = False
+    return bool(touching.any())
+
+
+def try_insert(d, xn):
+    """Inserts the drawn grain if it may enter now; returns whether it did."""
     rad = 0.5 * d
-    xn = rad + rnd.uniform(0.0, 1.0) * d
     n, x, r, t, ids = state()
-    support = rad
+    support, supporter = rad, None
     if n:
         reach = rad + r
         dx = xn - x[:, 0]
         near = np.abs(dx) < reach
         if near.any():
-            support = max(support, float(np.max(x[near, 1] + np.sqrt(reach[near] ** 2 - dx[near] ** 2))))
-    yn = support + 1e-9 * rad + clear
+            tops = np.where(near, x[:, 1] + np.sqrt(np.maximum(reach ** 2 - dx ** 2, 0.0)), -1.0)
+            j = int(np.argmax(tops))
+            if tops[j] > support:
+                support, supporter = float(tops[j]), j
+    support += 1e-9 * rad
+    if P["mode"] == "gentle":
+        if supporter is not None:
+            v = np.array(lmp.numpy.extract_atom("v")[:n])
+            if not resting(supporter, x, r, t, v):
+                return False
+        yn, vy = support, 0.0
+    else:
+        yn, vy = support + clear, vy_fire
     lmp.command(f"create_atoms 1 single {xn!r} {yn!r} 0.0")
     new = int(max(state()[4]))
     mass = P["rho"] * math.pi * d ** 3 / 6
     lmp.command(f"set atom {new} diameter {d!r}")
-    lmp.command(f"set atom {new} mass {mass!r} vx 0.0 vy {vy_fire!r} omega 0.0 0.0 0.0")
+    lmp.command(f"set atom {new} mass {mass!r} vx 0.0 vy {vy!r} omega 0.0 0.0 0.0")
+    return True
 
 
+postponed = 0
 step = 0
 lmp.command("run 1 post no")  # magpile inserts its first grain at the end of step 1
 step = 1
 for k in range(P["insertions"]):
-    insert()
-    lmp.command(f"run {P['interval']} post no")
-    step += P["interval"]
+    due = 1 + k * P["interval"]
+    d, xn = draw()
+    waited = False
+    while not try_insert(d, xn):
+        waited = True
+        lmp.command("run 10 pre no post no")
+        step += 10
+    postponed += waited
+    nxt = 1 + (k + 1) * P["interval"]
+    lmp.command(f"run {max(nxt - step, 1)} post no")
+    step = max(nxt, step + 1)
     remove_far()
     n, x, r, t, ids = state()
     series.append((step, n, int(np.sum(t == 2)), outflow))
+print("postponed insertions:", postponed)
 
 with open(P["out"] + "_series.txt", "w") as f:
     for row in series:
