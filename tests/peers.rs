@@ -1,0 +1,235 @@
+//! Compares magpile with the peer codes (LAMMPS, LIGGGHTS, YADE) through the C programs in
+//! `ctests/peers/`, which run magpile's C API on the benchmarks of `docs/peers.md` and check
+//! the results against the committed reference data in `ctests/peers/reference/`. No peer is
+//! needed here: `python3 ctests/peers/run_peers.py` regenerates the references where the peers
+//! are installed.
+//!
+//! The build steps follow `tests/ctests.rs` (the `cc` crate's compiler, the static library
+//! built by cargo for this profile); they are repeated here so this file stands alone.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// `target/<profile>/`: the test binary lives in `target/<profile>/deps/`.
+fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe().unwrap();
+    exe.parent().unwrap().parent().unwrap().to_path_buf()
+}
+
+/// Builds `libmagpile.a` once per test process with this profile and target directory.
+fn static_lib() -> PathBuf {
+    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BUILT
+        .get_or_init(|| {
+            let dir = profile_dir();
+            let profile = dir.file_name().unwrap().to_str().unwrap().to_string();
+            let profile = if profile == "debug" {
+                "dev".to_string()
+            } else {
+                profile
+            };
+            let status = Command::new(env!("CARGO"))
+                .current_dir(root())
+                .args(["build", "--lib", "--profile", &profile, "--target-dir"])
+                .arg(dir.parent().unwrap())
+                .status()
+                .expect("cannot run cargo to build the static library");
+            assert!(status.success(), "building libmagpile.a failed");
+            let lib = dir.join("libmagpile.a");
+            assert!(
+                lib.exists(),
+                "{} not found after cargo build",
+                lib.display()
+            );
+            lib
+        })
+        .clone()
+}
+
+/// System libraries a Rust static library needs on this platform.
+const NATIVE_LIBS: &[&str] = &["-lpthread", "-ldl", "-lm", "-lrt", "-lgcc_s", "-lc"];
+
+fn run_checked(mut cmd: Command, what: &str) -> String {
+    let out = cmd
+        .output()
+        .unwrap_or_else(|e| panic!("{what}: cannot run {cmd:?}: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "{what} failed ({}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}",
+        out.status
+    );
+    stdout
+}
+
+/// Compiles `ctests/peers/<name>.c` as C99 with warnings as errors, links libmagpile, runs it
+/// on the committed reference directory and returns its standard output.
+fn build_and_run(name: &str) -> String {
+    build_and_run_with(name, &[])
+}
+
+/// As [`build_and_run`], with extra arguments after the reference directory.
+fn build_and_run_with(name: &str, args: &[&str]) -> String {
+    let target = format!(
+        "{}-unknown-{}-gnu",
+        std::env::consts::ARCH,
+        std::env::consts::OS
+    );
+    let tool = cc::Build::new()
+        .target(&target)
+        .host(&target)
+        .opt_level(2)
+        .cargo_metadata(false)
+        .try_get_compiler()
+        .expect("no C compiler found: install gcc (see .ci/run)");
+    let dir = profile_dir().join("ctests-peers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let exe = dir.join(name);
+    let mut cmd = tool.to_command();
+    cmd.args(["-std=c99", "-Wall", "-Werror"])
+        .arg("-I")
+        .arg(root().join("include"))
+        .arg("-I")
+        .arg(root().join("ctests"))
+        .arg(root().join("ctests/peers").join(format!("{name}.c")))
+        .arg(static_lib())
+        .args(NATIVE_LIBS)
+        .arg("-o")
+        .arg(&exe);
+    run_checked(cmd, &format!("compiling {name}"));
+    let mut run = Command::new(&exe);
+    run.arg(root().join("ctests/peers/reference")).args(args);
+    let out = run_checked(run, name);
+    println!("{out}");
+    out
+}
+
+#[test]
+fn collisions_match_the_peers() {
+    let out = build_and_run("peer_collisions");
+    assert!(out.contains("peer_collisions: all checks passed"), "{out}");
+}
+
+/// About 45 s in a release build: 4 × 200 000 steps of 171 grains.
+#[test]
+fn static_pile_matches_lammps_statistically() {
+    let out = build_and_run("peer_static");
+    assert!(out.contains("peer_static: all checks passed"), "{out}");
+}
+
+#[test]
+fn dipole_forces_match_lammps() {
+    let out = build_and_run("peer_dipoles");
+    assert!(out.contains("peer_dipoles: all checks passed"), "{out}");
+}
+
+/// Reads "x y r" lines (m), skipping `#` lines.
+fn read_disks(path: &Path) -> Vec<magpile::measure::Disk> {
+    std::fs::read_to_string(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            magpile::measure::Disk {
+                x: v[0],
+                y: v[1],
+                radius: v[2],
+            }
+        })
+        .collect()
+}
+
+/// The paper's angle of repose (degrees) of a snapshot: weighted alpha shape with α = D̄²,
+/// top-surface selection, line fit (`magpile::measure`).
+fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
+    use magpile::measure::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
+    use magpile::measure::surface::{measure_surface, PileGeometry, SurfaceInput, SurfaceOptions};
+    let shape = AlphaShape::new(disks, default_alpha(disks), AlphaMode::General).unwrap();
+    let input = SurfaceInput {
+        disks,
+        frozen: None,
+        in_flight: None,
+        geometry: PileGeometry {
+            left_wall_x: 0.0,
+            bottom_y: 0.0,
+            bottom_length: 51.25 * 0.8e-3,
+        },
+    };
+    measure_surface(
+        &input,
+        &shape.boundary_vertices(),
+        &SurfaceOptions::default(),
+    )
+    .unwrap()
+    .angle_deg
+}
+
+/// The pile (benchmark 4), sets (a) and (b): several minutes each, so not run by default:
+/// `cargo test --release --test peers -- --ignored`. Besides the C program's checks, the angle
+/// of repose of the final snapshots (magpile's seeds and the LAMMPS runs) is measured with
+/// magpile's own analysis and printed.
+#[test]
+#[ignore]
+fn pile_matches_lammps_statistically() {
+    let dir = profile_dir().join("ctests-peers");
+    std::fs::create_dir_all(&dir).unwrap();
+    let reference = root().join("ctests/peers/reference");
+    for set in ["a", "b"] {
+        let prefix = dir.join(format!("pile_{set}_magpile"));
+        let out = build_and_run_with("peer_pile", &["3", prefix.to_str().unwrap(), set]);
+        assert!(out.contains("peer_pile: all checks passed"), "{out}");
+        if out.contains("compared nothing") {
+            continue;
+        }
+        let angles: Vec<String> = (1..=3)
+            .map(|s| {
+                let disks = read_disks(&dir.join(format!("pile_{set}_magpile_{s}.txt")));
+                format!("{:.2}", angle_of_repose(&disks))
+            })
+            .collect();
+        println!("set ({set}) angle of repose (deg): magpile seeds {angles:?}");
+        for variant in ["-gs", ""] {
+            let file = reference.join(format!("pile_{set}_lammps{variant}_final.txt"));
+            if file.exists() {
+                let angle = angle_of_repose(&read_disks(&file));
+                println!("set ({set}) angle of repose (deg): lammps{variant} {angle:.2}");
+            }
+        }
+    }
+}
+
+/// Measures the angle of repose of "x y r" snapshot files with magpile's analysis:
+/// `PEERS_SNAPSHOTS=a.txt:b.txt cargo test --release --test peers -- --ignored
+/// angle_of_repose_of_snapshots --nocapture` (default: the committed LAMMPS snapshots).
+#[test]
+#[ignore]
+fn angle_of_repose_of_snapshots() {
+    let list = std::env::var("PEERS_SNAPSHOTS").unwrap_or_else(|_| {
+        let r = root().join("ctests/peers/reference");
+        [
+            "pile_a_lammps_final.txt",
+            "pile_a_lammps-gs_final.txt",
+            "pile_b_lammps-gs_final.txt",
+        ]
+        .iter()
+        .map(|f| r.join(f))
+        .filter(|p| p.exists())
+        .map(|p| p.to_string_lossy().into_owned())
+        .collect::<Vec<_>>()
+        .join(":")
+    });
+    for file in list.split(':').filter(|f| !f.is_empty()) {
+        let disks = read_disks(Path::new(file));
+        println!(
+            "{file}: {} grains, angle of repose {:.2} deg",
+            disks.len(),
+            angle_of_repose(&disks)
+        );
+    }
+}
