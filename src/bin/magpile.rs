@@ -41,7 +41,7 @@ USAGE
                                   runs with a summary.json already in DIR are skipped
   magpile report SWEEP_DIR [--out DIR]
                                   the paper's figures (SVG) and report.md from a sweep
-  magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] FILE
+  magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
 
@@ -1149,6 +1149,61 @@ fn write_outputs(
     Ok(())
 }
 
+/// A snapshot from any code: disks (surface particles black, frozen grey, others blue) and the
+/// fitted surface line (dashed red).
+fn snapshot_svg(
+    disks: &[Disk],
+    frozen: Option<&[bool]>,
+    surface: &[usize],
+    line: Option<(f64, f64)>,
+    length: f64,
+    title: &str,
+) -> String {
+    let on_surface: std::collections::HashSet<usize> = surface.iter().copied().collect();
+    let top = disks
+        .iter()
+        .map(|d| d.y + d.radius)
+        .fold(length * 0.3, f64::max);
+    let right = disks.iter().map(|d| d.x + d.radius).fold(length, f64::max);
+    let bottom = disks.iter().map(|d| d.y - d.radius).fold(0.0, f64::min);
+    let (x0, x1, y0, y1) = (-0.5e-3, right + 0.5e-3, bottom - 0.5e-3, top + 1.5e-3);
+    let scale = 1200.0 / (x1 - x0);
+    let (w, h) = ((x1 - x0) * scale, (y1 - y0) * scale);
+    let px = |x: f64| (x - x0) * scale;
+    let py = |y: f64| (y1 - y) * scale;
+    let mut s = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w:.0}\" height=\"{h:.0}\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n\
+         <line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\" stroke-width=\"2\"/>\n\
+         <line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"black\" stroke-width=\"2\"/>\n\
+         <text x=\"10\" y=\"24\" font-family=\"sans-serif\" font-size=\"20\">{}</text>\n",
+        px(0.0), py(0.0), px(length), py(0.0), px(0.0), py(0.0), px(0.0), py(top),
+        title.replace('&', "&amp;").replace('<', "&lt;")
+    );
+    for (i, d) in disks.iter().enumerate() {
+        let fill = if on_surface.contains(&i) {
+            "black"
+        } else if frozen.is_some_and(|f| f[i]) {
+            "#999999"
+        } else {
+            "#8fb8e8"
+        };
+        let _ = writeln!(
+            s,
+            "<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"{:.2}\" fill=\"{fill}\" stroke=\"#335\" stroke-width=\"0.4\"/>",
+            px(d.x), py(d.y), d.radius * scale
+        );
+    }
+    if let Some((a, b)) = line {
+        let _ = writeln!(
+            s,
+            "<line x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"red\" stroke-width=\"1.5\" stroke-dasharray=\"8 4\"/>",
+            px(0.0), py(a), px(length), py(a + b * length)
+        );
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
 /// The paper's Fig. 1 for the current state: grains (frozen base grey, surface particles of
 /// the top-surface rule black, the rest blue), the fitted surface line (red), and the normal
 /// contact forces as lines between centres whose width follows the force.
@@ -1388,6 +1443,7 @@ fn surface(args: &[String]) -> Result<(), Failure> {
     let mut alpha = None;
     let mut mode = AlphaMode::General;
     let mut bottom_length = None;
+    let mut svg: Option<PathBuf> = None;
     let mut file = None;
     let mut it = args.iter();
     while let Some(a) = it.next() {
@@ -1417,6 +1473,7 @@ fn surface(args: &[String]) -> Result<(), Failure> {
                     }
                 }
             }
+            "--svg" => svg = Some(PathBuf::from(value("--svg")?)),
             "--bottom-length" => {
                 bottom_length = Some(parse_num::<f64>(
                     "--bottom-length",
@@ -1488,6 +1545,30 @@ fn surface(args: &[String]) -> Result<(), Failure> {
             o.insert("roughness_d", "null".into());
             o.insert("error", json_string(&e.to_string()));
         }
+    }
+    if let Some(path) = &svg {
+        let title = match &measured {
+            Ok(m) => format!(
+                "{file}: angle of repose {:.1}°, roughness {:.2} D",
+                m.angle_deg, m.roughness_d
+            ),
+            Err(e) => format!("{file}: {e}"),
+        };
+        let picture = snapshot_svg(
+            &disks,
+            frozen.as_deref(),
+            measured
+                .as_ref()
+                .map(|m| m.surface.as_slice())
+                .unwrap_or(&[]),
+            measured
+                .as_ref()
+                .ok()
+                .map(|m| (m.line.intercept, m.line.slope)),
+            geometry.bottom_length,
+            &title,
+        );
+        write_file(path.clone(), &picture)?;
     }
     let body: Vec<String> = o
         .iter()
