@@ -610,6 +610,36 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             markers: true,
         });
     }
+    // The average flow depends on how "size / mean duration" is read; three readings.
+    let _ = writeln!(
+        md,
+        "\n### Average avalanche flow: three readings of \"size / mean duration\"\n"
+    );
+    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2. The paper gives ≈ 182 particles/s at f = 0 without saying which.\n");
+    let _ = writeln!(
+        md,
+        "| f | (A) fit (1/s) | (B) Σ(s−1)/Στ (1/s) | (C) Σs/Στ (1/s) |"
+    );
+    let _ = writeln!(md, "|---|---|---|---|");
+    for (fk, av) in &by_force {
+        let big: Vec<&Avalanche> = av.iter().filter(|a| a.size >= 2).collect();
+        let tau: f64 = big.iter().map(|a| a.duration_s).sum();
+        let gaps: f64 = big.iter().map(|a| (a.size - 1) as f64).sum();
+        let grains: f64 = big.iter().map(|a| a.size as f64).sum();
+        let fit = magpile::measure::statistics::average_avalanche_flow(av, 2, u64::MAX).ok();
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.1} | {:.1} |",
+            *fk as f64 / 1000.0,
+            fit.map_or("n/a".into(), |f| pm(
+                f.flow_per_s,
+                f.flow_std_error_per_s,
+                1
+            )),
+            gaps / tau,
+            grains / tau
+        );
+    }
     let _ = writeln!(md);
     let _ = writeln!(md, "| quantity | paper | ours |");
     let _ = writeln!(md, "|---|---|---|");
