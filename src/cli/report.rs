@@ -516,7 +516,7 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             sfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             sfit.as_ref()
-                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 1)),
+                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 3)),
             tfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             tfit.as_ref()
