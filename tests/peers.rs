@@ -7,65 +7,11 @@
 //! The build steps follow `tests/ctests.rs` (the `cc` crate's compiler, the static library
 //! built by cargo for this profile); they are repeated here so this file stands alone.
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use common::*;
+use std::path::Path;
 use std::process::Command;
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// `target/<profile>/`: the test binary lives in `target/<profile>/deps/`.
-fn profile_dir() -> PathBuf {
-    let exe = std::env::current_exe().unwrap();
-    exe.parent().unwrap().parent().unwrap().to_path_buf()
-}
-
-/// Builds `libmagpile.a` once per test process with this profile and target directory.
-fn static_lib() -> PathBuf {
-    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    BUILT
-        .get_or_init(|| {
-            let dir = profile_dir();
-            let profile = dir.file_name().unwrap().to_str().unwrap().to_string();
-            let profile = if profile == "debug" {
-                "dev".to_string()
-            } else {
-                profile
-            };
-            let status = Command::new(env!("CARGO"))
-                .current_dir(root())
-                .args(["build", "--lib", "--profile", &profile, "--target-dir"])
-                .arg(dir.parent().unwrap())
-                .status()
-                .expect("cannot run cargo to build the static library");
-            assert!(status.success(), "building libmagpile.a failed");
-            let lib = dir.join("libmagpile.a");
-            assert!(
-                lib.exists(),
-                "{} not found after cargo build",
-                lib.display()
-            );
-            lib
-        })
-        .clone()
-}
-
-/// System libraries a Rust static library needs on this platform.
-const NATIVE_LIBS: &[&str] = &["-lpthread", "-ldl", "-lm", "-lrt", "-lgcc_s", "-lc"];
-
-fn run_checked(mut cmd: Command, what: &str) -> String {
-    let out = cmd
-        .output()
-        .unwrap_or_else(|e| panic!("{what}: cannot run {cmd:?}: {e}"));
-    let stdout = String::from_utf8_lossy(&out.stdout).into_owned();
-    let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        out.status.success(),
-        "{what} failed ({}):\n--- stdout\n{stdout}\n--- stderr\n{stderr}",
-        out.status
-    );
-    stdout
-}
 
 /// Compiles `ctests/peers/<name>.c` as C99 with warnings as errors, links libmagpile, runs it
 /// on the committed reference directory and returns its standard output.
@@ -75,33 +21,8 @@ fn build_and_run(name: &str) -> String {
 
 /// As [`build_and_run`], with extra arguments after the reference directory.
 fn build_and_run_with(name: &str, args: &[&str]) -> String {
-    let target = format!(
-        "{}-unknown-{}-gnu",
-        std::env::consts::ARCH,
-        std::env::consts::OS
-    );
-    let tool = cc::Build::new()
-        .target(&target)
-        .host(&target)
-        .opt_level(2)
-        .cargo_metadata(false)
-        .try_get_compiler()
-        .expect("no C compiler found: install gcc (see .ci/run)");
-    let dir = profile_dir().join("ctests-peers");
-    std::fs::create_dir_all(&dir).unwrap();
-    let exe = dir.join(name);
-    let mut cmd = tool.to_command();
-    cmd.args(["-std=c99", "-Wall", "-Werror"])
-        .arg("-I")
-        .arg(root().join("include"))
-        .arg("-I")
-        .arg(root().join("ctests"))
-        .arg(root().join("ctests/peers").join(format!("{name}.c")))
-        .arg(static_lib())
-        .args(NATIVE_LIBS)
-        .arg("-o")
-        .arg(&exe);
-    run_checked(cmd, &format!("compiling {name}"));
+    let source = format!("ctests/peers/{name}.c");
+    let exe = build_c(name, &[&source], false, &["-std=c99", "-Wall", "-Werror"]);
     let mut run = Command::new(&exe);
     run.arg(root().join("ctests/peers/reference")).args(args);
     let out = run_checked(run, name);
