@@ -159,6 +159,21 @@ pub struct World {
     failure: Option<Error>,
 }
 
+/// The checks every new grain passes: finite position (m), velocity (m/s) and spin (rad/s)
+/// in the order x, y, vx, vy, ω, and a positive diameter (m) no larger than 1 m.
+fn validate_grain(values: [f64; 5], diameter: f64) -> Result<()> {
+    for (name, v) in ["x", "y", "vx", "vy", "omega"].into_iter().zip(values) {
+        require_finite(name, v)?;
+    }
+    require_positive("diameter", diameter)?;
+    if diameter > 1.0 {
+        return Err(Error::InvalidArgument(format!(
+            "diameter {diameter} m is not a grain"
+        )));
+    }
+    Ok(())
+}
+
 impl World {
     /// A new world with no grains. Validates `config` and calibrates the damping constant.
     pub fn new(config: Config) -> Result<World> {
@@ -231,22 +246,7 @@ impl World {
     /// Adds a grain; fails if a value is not finite, the diameter not positive, the grain lies
     /// inside a wall or below the bottom, or it overlaps a grain already there.
     pub fn add_particle(&mut self, s: ParticleSpec) -> Result<ParticleId> {
-        for (name, v) in [
-            ("x", s.x),
-            ("y", s.y),
-            ("vx", s.vx),
-            ("vy", s.vy),
-            ("omega", s.omega),
-        ] {
-            require_finite(name, v)?;
-        }
-        require_positive("diameter", s.diameter)?;
-        if s.diameter > 1.0 {
-            return Err(Error::InvalidArgument(format!(
-                "diameter {} m is not a grain",
-                s.diameter
-            )));
-        }
+        validate_grain([s.x, s.y, s.vx, s.vy, s.omega], s.diameter)?;
         let r = 0.5 * s.diameter;
         if self.cfg.left_wall && s.x - r < 0.0 {
             return Err(Error::OutsideBox(format!(
@@ -303,22 +303,7 @@ impl World {
             ));
         }
         for g in grains {
-            for (name, v) in [
-                ("x", g.x),
-                ("y", g.y),
-                ("vx", g.vx),
-                ("vy", g.vy),
-                ("omega", g.omega),
-            ] {
-                require_finite(name, v)?;
-            }
-            require_positive("diameter", g.diameter)?;
-            if g.diameter > 1.0 {
-                return Err(Error::InvalidArgument(format!(
-                    "diameter {} m is not a grain",
-                    g.diameter
-                )));
-            }
+            validate_grain([g.x, g.y, g.vx, g.vy, g.omega], g.diameter)?;
         }
         for g in grains {
             world.next_id = g.id;

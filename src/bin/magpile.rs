@@ -1093,9 +1093,7 @@ impl Summary {
 
 fn write_file(path: PathBuf, content: &str) -> Result<(), Failure> {
     // Write then rename, so a reader never sees a half-written file.
-    let tmp = path.with_extension("tmp");
-    std::fs::write(&tmp, content)
-        .and_then(|_| std::fs::rename(&tmp, &path))
+    magpile::checkpoint::write_atomically(&path, content.as_bytes())
         .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
 }
 
