@@ -18,7 +18,7 @@ use crate::error::{Error, Result};
 
 const MAGIC: &[u8; 19] = b"MAGPILE-CHECKPOINT\0";
 /// Version of the checkpoint layout.
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// FNV-1a, 64 bit.
 fn fnv1a(bytes: &[u8]) -> u64 {

@@ -165,17 +165,7 @@ impl PairList {
 
     /// Whether some grain moved by `half_skin` (m) or more since the last build.
     fn stale(&self, x: &[f64], y: &[f64], half_skin: f64) -> bool {
-        if !self.valid || x.len() != self.x_ref.len() {
-            return true;
-        }
-        let limit = half_skin * half_skin;
-        let mut worst = 0.0f64;
-        for i in 0..x.len() {
-            let (dx, dy) = (x[i] - self.x_ref[i], y[i] - self.y_ref[i]);
-            worst = worst.max(dx * dx + dy * dy);
-        }
-        // (A NaN position is not seen here: `max` skips it; the integrator reports it.)
-        worst >= limit
+        !self.valid || moved_by(x, y, &self.x_ref, &self.y_ref, half_skin)
     }
 
     /// Sorts the pairs (i < j) by i, then j: a canonical order that depends on the set of pairs
@@ -243,6 +233,227 @@ impl PairList {
         self.valid = true;
         self.rebuilds += 1;
         true
+    }
+}
+
+/// Whether the grains at (`x`, `y`) are not the grains of the reference positions, or one of
+/// them moved by `half_skin` (m) or more since.
+fn moved_by(x: &[f64], y: &[f64], x_ref: &[f64], y_ref: &[f64], half_skin: f64) -> bool {
+    if x.len() != x_ref.len() {
+        return true;
+    }
+    let limit = half_skin * half_skin;
+    let mut worst = 0.0f64;
+    for i in 0..x.len() {
+        let (dx, dy) = (x[i] - x_ref[i], y[i] - y_ref[i]);
+        worst = worst.max(dx * dx + dy * dy);
+    }
+    // (A NaN position is not seen here: `max` skips it; the integrator reports it.)
+    worst >= limit
+}
+
+/// Strips of height `reach / STRIPS_PER_REACH` cover the partners of a grain.
+pub const STRIPS_PER_REACH: usize = 3;
+/// Index ranges per grain in a [`StripLayout`]: its own strip and the strips above.
+pub const RANGES: usize = 1 + STRIPS_PER_REACH;
+
+/// Width of a [`PairGroup`]: the kernel's vector width (8 doubles, one AVX-512 register).
+pub const GROUP_LANES: usize = 8;
+
+/// Candidate partners `start + lo .. start + hi` (sorted positions, `lo < hi ≤ GROUP_LANES`,
+/// `start` a multiple of [`GROUP_LANES`]) of one grain.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct PairGroup {
+    pub start: u32,
+    pub lo: u8,
+    pub hi: u8,
+}
+
+/// The dipole pass's neighbour structure: the grains sorted into horizontal strips of height
+/// `reach / STRIPS_PER_REACH` and by x inside each strip, and, for every grain (in that sorted
+/// order), [`RANGES`] ranges of sorted positions that hold every partner closer than `reach`
+/// (m): the grains after it in its own strip with x ≤ x_i + reach, and in each of the strips
+/// above, those with |x − x_i| ≤ reach. Every pair within reach is covered exactly once (by
+/// the grain that comes first in the sorted order) and every partner lies after its grain.
+///
+/// Unlike a pair list, the partners of a grain are *contiguous* in the sorted order, so the
+/// kernel loads positions and adds forces with whole vectors instead of per-pair gathers and
+/// scatters. The price is a rectangle instead of a half disk: about 1.5 times as many
+/// candidate pairs as pairs within reach (with three strips per reach), and the lanes of
+/// partly used vector groups. Kept, like a Verlet list, until some grain has
+/// moved half the skin (the caller's `reach` includes the skin). The sorted order depends on
+/// the positions at the last build, which is why a checkpoint saves them.
+#[derive(Clone, Debug, Default)]
+pub struct StripLayout {
+    /// Sorted position → grain index.
+    pub order: Vec<u32>,
+    /// Partners of sorted position k: `ranges[k * RANGES + r]` = [lo, hi) for r < RANGES,
+    /// all above k.
+    pub ranges: Vec<[u32; 2]>,
+    /// The ranges cut into groups of [`GROUP_LANES`] sorted positions aligned to multiples
+    /// of `GROUP_LANES`, in the order of k and of its ranges. Aligned, the vector stores of
+    /// one grain's forces and the next grain's loads of the same partners hit the same
+    /// addresses and the CPU forwards them (unaligned groups measured 1.4 times slower).
+    pub groups: Vec<PairGroup>,
+    /// The groups of sorted position k are `group_start[k]..group_start[k + 1]`.
+    pub group_start: Vec<u32>,
+    x_ref: Vec<f64>,
+    y_ref: Vec<f64>,
+    reach: f64,
+    valid: bool,
+    /// Number of rebuilds so far (diagnostics).
+    pub rebuilds: u64,
+    /// Scratch: strip of each grain, first sorted position of each strip, sorted x.
+    strip_of: Vec<u32>,
+    strip_start: Vec<u32>,
+    x_sorted: Vec<f64>,
+}
+
+impl StripLayout {
+    /// Forces a rebuild at the next [`StripLayout::update`] (grains added or removed).
+    pub fn invalidate(&mut self) {
+        self.valid = false;
+    }
+
+    /// Candidate pairs of the layout (Σ over grains of their ranges' lengths).
+    pub fn candidates(&self) -> u64 {
+        self.ranges.iter().map(|r| (r[1] - r[0]) as u64).sum()
+    }
+
+    /// Rebuilds the layout for partners within `reach` (m) if it was invalidated, `reach`
+    /// changed, or a grain moved by half of `skin` (m) since the last build. Returns whether
+    /// it rebuilt.
+    pub fn update(&mut self, x: &[f64], y: &[f64], reach: f64, skin: f64) -> bool {
+        if self.valid
+            && self.reach == reach
+            && !moved_by(x, y, &self.x_ref, &self.y_ref, 0.5 * skin)
+        {
+            return false;
+        }
+        self.build(x, y, reach);
+        self.rebuilds += 1;
+        true
+    }
+
+    fn build(&mut self, x: &[f64], y: &[f64], reach: f64) {
+        let n = x.len();
+        self.reach = reach;
+        self.valid = true;
+        self.x_ref.clear();
+        self.x_ref.extend_from_slice(x);
+        self.y_ref.clear();
+        self.y_ref.extend_from_slice(y);
+        self.order.clear();
+        self.ranges.clear();
+        self.groups.clear();
+        self.group_start.clear();
+        self.group_start.push(0);
+        if n == 0 {
+            return;
+        }
+        let (ymin, ymax) = y
+            .iter()
+            .fold((y[0], y[0]), |(a, b), &v| (a.min(v), b.max(v)));
+        // A hair taller than reach / S, so rounding cannot put a partner within reach more
+        // than S strips up; taller strips stay correct (only slower), so a far outlier that
+        // would need too many strips doubles the height instead.
+        let mut height = reach / STRIPS_PER_REACH as f64 * (1.0 + 1e-9);
+        let max_strips = (MAX_CELLS_PER_GRAIN * n).max(1024);
+        while (ymax - ymin) / height >= max_strips as f64 {
+            height *= 2.0;
+        }
+        let strips = ((ymax - ymin) / height) as usize + 1;
+        let inv = 1.0 / height;
+        self.strip_of.clear();
+        self.strip_of.extend(
+            y.iter()
+                .map(|&v| (((v - ymin) * inv) as usize).min(strips - 1) as u32),
+        );
+        self.order.extend(0..n as u32);
+        let strip_of = &self.strip_of;
+        // A total order (strip, x, index): the layout is a function of the positions alone.
+        self.order.sort_unstable_by(|&a, &b| {
+            let (a, b) = (a as usize, b as usize);
+            strip_of[a]
+                .cmp(&strip_of[b])
+                .then(x[a].total_cmp(&x[b]))
+                .then(a.cmp(&b))
+        });
+        self.strip_start.clear();
+        self.strip_start.resize(strips + 1, 0);
+        for &s in strip_of {
+            self.strip_start[s as usize + 1] += 1;
+        }
+        for s in 0..strips {
+            self.strip_start[s + 1] += self.strip_start[s];
+        }
+        self.x_sorted.clear();
+        self.x_sorted
+            .extend(self.order.iter().map(|&i| x[i as usize]));
+        let xs = &self.x_sorted;
+        for k in 0..n {
+            let s = strip_of[self.order[k] as usize] as usize;
+            let (xk, end) = (xs[k], self.strip_start[s + 1] as usize);
+            let own = k + 1 + xs[k + 1..end].partition_point(|&v| v <= xk + reach);
+            self.ranges.push([k as u32 + 1, own as u32]);
+            for t in s + 1..=s + STRIPS_PER_REACH {
+                if t >= strips {
+                    self.ranges.push([0, 0]);
+                    continue;
+                }
+                let (a, b) = (
+                    self.strip_start[t] as usize,
+                    self.strip_start[t + 1] as usize,
+                );
+                let strip = &xs[a..b];
+                let lo = a + strip.partition_point(|&v| v < xk - reach);
+                let hi = a + strip.partition_point(|&v| v <= xk + reach);
+                self.ranges.push([lo as u32, hi as u32]);
+            }
+        }
+        for (k, r) in self.ranges.iter().enumerate() {
+            let (lo, hi) = (r[0] as usize, r[1] as usize);
+            let mut start = lo / GROUP_LANES * GROUP_LANES;
+            while start < hi {
+                self.groups.push(PairGroup {
+                    start: start as u32,
+                    lo: lo.saturating_sub(start) as u8,
+                    hi: (hi - start).min(GROUP_LANES) as u8,
+                });
+                start += GROUP_LANES;
+            }
+            if k % RANGES == RANGES - 1 {
+                self.group_start.push(self.groups.len() as u32);
+            }
+        }
+    }
+
+    /// Saves the layout for a checkpoint: the reference positions and reach it was built
+    /// from, which determine it.
+    pub(crate) fn save(&self, w: &mut crate::checkpoint::Writer) {
+        w.f64s(&self.x_ref);
+        w.f64s(&self.y_ref);
+        w.f64(self.reach);
+        w.bool(self.valid);
+        w.u64(self.rebuilds);
+    }
+
+    /// Restores a layout saved by [`StripLayout::save`], rebuilt from its reference positions.
+    pub(crate) fn load(r: &mut crate::checkpoint::Reader<'_>) -> crate::Result<StripLayout> {
+        let (x, y) = (r.f64s("strip layout")?, r.f64s("strip layout")?);
+        let (reach, valid) = (r.f64("strip layout")?, r.bool("strip layout")?);
+        let rebuilds = r.u64("strip layout")?;
+        if x.len() != y.len() || reach.is_nan() || reach < 0.0 {
+            return Err(crate::Error::InvalidArgument(
+                "checkpoint is corrupt: inconsistent strip layout".into(),
+            ));
+        }
+        let mut layout = StripLayout::default();
+        if valid {
+            layout.build(&x, &y, reach);
+        }
+        layout.rebuilds = rebuilds;
+        Ok(layout)
     }
 }
 
@@ -388,6 +599,81 @@ mod tests {
         assert!(list.update(&x, &y, range + skin, skin, keep));
         list.invalidate();
         assert!(list.update(&x, &y, range + skin, skin, keep));
+    }
+
+    /// Every pair within `range` is in exactly one range of the layout.
+    fn covered_once(layout: &StripLayout, x: &[f64], y: &[f64], range: f64) {
+        let n = x.len();
+        let mut seen = std::collections::HashMap::new();
+        for k in 0..n {
+            for r in &layout.ranges[k * RANGES..(k + 1) * RANGES] {
+                for m in r[0] as usize..r[1] as usize {
+                    assert!(m > k, "partners come after their grain");
+                    let (i, j) = (layout.order[k] as usize, layout.order[m] as usize);
+                    *seen.entry((i.min(j), i.max(j))).or_insert(0) += 1;
+                }
+            }
+        }
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                if dx * dx + dy * dy < range * range {
+                    assert_eq!(seen.get(&(i, j)), Some(&1), "pair {i} {j}");
+                }
+            }
+        }
+        assert!(seen.values().all(|&c| c == 1));
+        let groups: usize = layout.groups.iter().map(|g| (g.hi - g.lo) as usize).sum();
+        assert_eq!(
+            groups as u64,
+            layout.candidates(),
+            "groups cover the ranges"
+        );
+    }
+
+    #[test]
+    fn strip_layout_covers_every_pair_within_range_once_and_rebuilds_only_when_needed() {
+        let mut rng = Rng::new(13);
+        let n = 500;
+        let mut x: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.03)).collect();
+        let y: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.012)).collect();
+        let (range, skin) = (3e-3, 0.4e-3);
+        let mut layout = StripLayout::default();
+        assert!(layout.update(&x, &y, range + skin, skin));
+        covered_once(&layout, &x, &y, range + skin);
+        // Moving every grain by less than skin/2 keeps the layout, which still covers every
+        // pair within range; moving one by more, or a new reach, rebuilds it.
+        for (i, xi) in x.iter_mut().enumerate() {
+            *xi += if i % 2 == 0 { 0.19e-3 } else { -0.19e-3 };
+        }
+        assert!(!layout.update(&x, &y, range + skin, skin));
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                if dx * dx + dy * dy < range * range {
+                    let (ki, kj) = (
+                        layout.order.iter().position(|&o| o as usize == i).unwrap(),
+                        layout.order.iter().position(|&o| o as usize == j).unwrap(),
+                    );
+                    let (a, b) = (ki.min(kj), ki.max(kj));
+                    assert!(layout.ranges[a * RANGES..(a + 1) * RANGES]
+                        .iter()
+                        .any(|r| (r[0] as usize..r[1] as usize).contains(&b)));
+                }
+            }
+        }
+        x[0] += 0.3e-3;
+        assert!(layout.update(&x, &y, range + skin, skin));
+        assert!(layout.update(&x, &y, range + 2.0 * skin, skin));
+        layout.invalidate();
+        assert!(layout.update(&x, &y, range + 2.0 * skin, skin));
+        covered_once(&layout, &x, &y, range + 2.0 * skin);
+        // An outlier far above does not make a strip per reach all the way up.
+        let (mut x2, mut y2) = (x.clone(), y.clone());
+        x2.push(0.01);
+        y2.push(1e6);
+        assert!(layout.update(&x2, &y2, range + skin, skin));
+        covered_once(&layout, &x2, &y2, range + skin);
     }
 
     #[test]

@@ -20,7 +20,7 @@ use crate::insertion::{self, InsertionStats, PendingGrain};
 use crate::integrator::leapfrog_step;
 use crate::interactions::{dipole, friction, hertz, side_walls, walls};
 use crate::kernels;
-use crate::neighbors::{CellGrid, PairList};
+use crate::neighbors::{CellGrid, PairList, StripLayout};
 use crate::particles::{NewGrain, ParticleId, Particles};
 use crate::rng::Rng;
 
@@ -132,7 +132,7 @@ struct Derived {
 /// moved half of it (0.1 mm for the paper's grains).
 const CONTACT_SKIN_DIAMETERS: f64 = 0.25;
 /// Verlet skin of the dipole list, in mean diameters.
-const DIPOLE_SKIN_DIAMETERS: f64 = 0.5;
+const DIPOLE_SKIN_DIAMETERS: f64 = 0.25;
 
 /// A simulation.
 #[derive(Clone, Debug)]
@@ -154,8 +154,10 @@ pub struct World {
     contact_list: PairList,
     /// Hertz stiffness of each pair of `contact_list`.
     contact_stiffness: Vec<f64>,
-    /// Grain pairs closer than the cutoff + dipole skin, frozen–frozen pairs left out.
-    dipole_list: PairList,
+    /// The grains in strips, for the dipole pass (partners within cutoff + dipole skin).
+    dipole_layout: StripLayout,
+    /// The dipole pass's sorted copies of the grains (not saved: rebuilt every step).
+    dipole_scratch: kernels::DipoleScratch,
     failure: Option<Error>,
 }
 
@@ -202,7 +204,8 @@ impl World {
             pending: None,
             contact_list: PairList::default(),
             contact_stiffness: Vec::new(),
-            dipole_list: PairList::default(),
+            dipole_layout: StripLayout::default(),
+            dipole_scratch: kernels::DipoleScratch::default(),
             failure: None,
         };
         world.set_force_ratio(world.cfg.force_ratio)?;
@@ -350,7 +353,7 @@ impl World {
     /// rebuilt before the next force evaluation.
     fn invalidate_pair_lists(&mut self) {
         self.contact_list.invalidate();
-        self.dipole_list.invalidate();
+        self.dipole_layout.invalidate();
     }
 
     /// Advances `steps` steps. On numerical instability the world stops at the offending step,
@@ -631,16 +634,10 @@ impl World {
         if self.cfg.force_ratio > 0.0 {
             let cut2 = d.cutoff * d.cutoff;
             let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
-            let reach2 = (d.cutoff + skin) * (d.cutoff + skin);
-            let mobility = &p.mobility;
-            self.dipole_list
-                .update(&p.x, &p.y, d.cutoff + skin, skin, |i, j, r2| {
-                    r2 < reach2 && (mobility[i] != 0.0 || mobility[j] != 0.0)
-                });
-            let list = &self.dipole_list;
+            self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
             kernels::dipole_forces(
-                &list.row_start,
-                &list.second,
+                &self.dipole_layout,
+                &mut self.dipole_scratch,
                 &p.x,
                 &p.y,
                 &p.moment,
@@ -835,15 +832,16 @@ impl World {
         e
     }
 
-    /// How often the contact and dipole pair lists were rebuilt, and their current lengths
+    /// How often the contact list and the dipole layout were rebuilt, and their current sizes
+    /// (contact pairs listed, dipole candidate pairs)
     /// (diagnostics for the benchmark; not part of the stable API).
     #[doc(hidden)]
     pub fn pair_list_stats(&self) -> [u64; 4] {
         [
             self.contact_list.rebuilds,
-            self.dipole_list.rebuilds,
+            self.dipole_layout.rebuilds,
             self.contact_list.second.len() as u64,
-            self.dipole_list.second.len() as u64,
+            self.dipole_layout.candidates(),
         ]
     }
 
@@ -912,7 +910,7 @@ impl World {
         }
         self.contact_list.save(&mut w);
         w.f64s(&self.contact_stiffness);
-        self.dipole_list.save(&mut w);
+        self.dipole_layout.save(&mut w);
         Ok(crate::checkpoint::seal(&w.buf))
     }
 
@@ -983,7 +981,7 @@ impl World {
         };
         world.contact_list = PairList::load(&mut r)?;
         world.contact_stiffness = r.f64s("stiffness")?;
-        world.dipole_list = PairList::load(&mut r)?;
+        world.dipole_layout = StripLayout::load(&mut r)?;
         if !r.finished() {
             return Err(Error::InvalidArgument(
                 "checkpoint is corrupt: trailing data".into(),
@@ -991,7 +989,7 @@ impl World {
         }
         let n = world.p.len();
         let in_range = |l: &PairList| l.first.iter().chain(&l.second).all(|&i| (i as usize) < n);
-        if !in_range(&world.contact_list) || !in_range(&world.dipole_list) {
+        if !in_range(&world.contact_list) {
             return Err(Error::InvalidArgument(
                 "checkpoint is corrupt: pair index out of range".into(),
             ));

@@ -59,8 +59,9 @@ pub fn force_on_second(dx: f64, dy: f64, s1: f64, s2: f64) -> (f64, f64) {
 /// The engine's kernel: force on 2 for squared distance `r2` (m²) and product of scaled moments
 /// `q1q2` = 3(μ₀/4π)S₁S₂ (N·m⁴).
 ///
-/// 1/r comes from [`inv_sqrt`] (multiplications only, no division or square root, which
-/// are the slow units of a vector pipeline), then 1/r² = (1/r)² and 1/r⁵ = (1/r²)²·(1/r).
+/// 1/r comes from [`inv_sqrt`] (a single-precision guess refined in double precision; no
+/// double-precision division or square root, the slow units of a vector pipeline), then
+/// 1/r² = (1/r)² and 1/r⁵ = (1/r²)²·(1/r).
 #[inline(always)]
 pub fn pair_force_scaled(dx: f64, dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
     let inv_r = inv_sqrt(r2);
@@ -70,18 +71,21 @@ pub fn pair_force_scaled(dx: f64, dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
     (pre * radial * dx, pre * (radial * dy + 2.0 * dy))
 }
 
-/// 1/√x for a positive normal `x`, to about one unit in the last place (relative error below
-/// 4e-16), from multiplications and subtractions only.
+/// 1/√x for `x` in 1e-36 … 1e36 (m² in the engine: squared distances of about 1e-8 … 1),
+/// to about one unit in the last place (relative error below 4.5e-16).
 ///
-/// The first guess halves the exponent through the bits of `x` (the constant 0x5FE6EB50C7B537A9
-/// of Lomont 2003, relative error below 3.5 %); four Newton steps y ← y·(3/2 − (x/2)·y²) then
-/// square the error each time (3.5e-2 → 1.8e-3 → 4.6e-6 → 3.2e-11 → rounding). No fused
-/// multiply-add, so the result is the same on every machine and in every vector width.
+/// The first guess is single precision: `1/√x` of x rounded to f32, with a correctly rounded
+/// square root and division (relative error below 1.8e-7); two Newton steps
+/// y ← y·(3/2 − (x/2)·y²) then square the error each time (1.8e-7 → 5e-14 → rounding).
+/// Every operation is a correctly rounded IEEE one and there is no fused multiply-add, so the
+/// result is the same on every machine and in every vector width; the vector units do the
+/// single-precision √ and ÷ at twice the lanes of double precision, cheaper than the two
+/// Newton steps they replace.
 #[inline(always)]
 pub fn inv_sqrt(x: f64) -> f64 {
     let half = 0.5 * x;
-    let mut y = f64::from_bits(0x5FE6_EB50_C7B5_37A9 - (x.to_bits() >> 1));
-    for _ in 0..4 {
+    let mut y = f64::from(1.0f32 / (x as f32).sqrt());
+    for _ in 0..2 {
         y *= 1.5 - half * y * y;
     }
     y

@@ -8,65 +8,38 @@
 //! results: a trajectory does not depend on which instruction set the machine has.
 
 use crate::interactions::dipole;
+use crate::neighbors::{PairGroup, StripLayout, GROUP_LANES};
 
-/// Longest piece of one grain's row evaluated at once.
-const SEGMENT: usize = 128;
-/// Entries of a block: several padded segments, evaluated in one vector loop.
-const BLOCK: usize = 512;
-/// Fixed number of partial sums of a grain's own force (a multiple of every vector width).
-const LANES: usize = 8;
+/// Vector width of the kernel's loops, and number of partial sums of a grain's own force.
+const LANES: usize = GROUP_LANES;
+/// 0, 1, …, LANES − 1 as floats (for the range-end mask).
+const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 
-/// The list and the per-grain arrays the block gathers from: `second`, x, y, q.
-type Grains<'a> = (&'a [u32], &'a [f64], &'a [f64], &'a [f64]);
-
-/// Most segments in a block (each takes at least one lane group).
-const SEGMENTS: usize = BLOCK / LANES;
-
-/// Scratch of one block of dipole pairs.
-struct DipoleBlock {
-    dx: [f64; BLOCK],
-    dy: [f64; BLOCK],
-    qq: [f64; BLOCK],
-    fx: [f64; BLOCK],
-    fy: [f64; BLOCK],
-    /// Block entries `seg_start[s]..seg_start[s + 1]` form segment s.
-    seg_start: [u32; SEGMENTS + 1],
-    /// Sum of each segment's forces.
-    seg_fx: [f64; SEGMENTS],
-    seg_fy: [f64; SEGMENTS],
+/// The dipole pass's per-step copies of the grains in the layout's sorted order, padded by
+/// one lane group so that whole vectors can be loaded past a range's end.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct DipoleScratch {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    q: Vec<f64>,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
 }
 
-/// A piece of grain `i`'s row: list entries `lo..lo + len`, block entries `at..`.
-#[derive(Clone, Copy, Default)]
-struct Segment {
-    i: u32,
-    last: bool,
-    lo: u32,
-    len: u32,
-    at: u32,
-}
-
-/// The segments of one block (a fixed array: no allocation in the step).
-struct Segments {
-    list: [Segment; SEGMENTS],
-    len: usize,
-}
-
-/// Adds the dipole force of every listed pair closer than √`cut2` (m) to `fx`, `fy` (N):
-/// Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments. The list is in
-/// rows: grain i pairs with `second[row_start[i]..row_start[i + 1]]`, all above i.
+/// Adds the dipole force of every pair of the layout closer than √`cut2` (m) to `fx`, `fy`
+/// (N): Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments.
 ///
-/// The rows are cut into segments of at most `SEGMENT` pairs, each padded to whole lanes of
-/// 8 with pairs beyond the cutoff; segments fill a block, which is gathered and evaluated in
-/// one vectorised call (pairs beyond the cutoff give exactly zero), then each pair's
-/// force is added to its second grain in list order, and grain i loses the sum of its row:
-/// per segment, 8 positional partial sums (pair k to sum k mod 8) combined in a fixed tree,
-/// segments added in order. The order of every sum is fixed by the list alone, so every
-/// instruction set gives the same bits.
+/// The grains are copied into the layout's sorted order; for each grain k, each of its
+/// ranges of partners is walked in whole groups of 8 sorted positions from the range's start
+/// (lanes past the range's end, or beyond the cutoff, give exactly zero), each partner's force
+/// is added to it with vector loads and stores, and k loses the sum of its pairs: 8
+/// positional partial sums (group lane l to sum l) over its ranges in order, combined in a
+/// fixed tree. Every sum's order is fixed by the layout alone, so every instruction set gives
+/// the same bits.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dipole_forces(
-    row_start: &[u32],
-    second: &[u32],
+    layout: &StripLayout,
+    scratch: &mut DipoleScratch,
     x: &[f64],
     y: &[f64],
     q: &[f64],
@@ -74,14 +47,14 @@ pub(crate) fn dipole_forces(
     fx: &mut [f64],
     fy: &mut [f64],
 ) {
-    dipole_forces_with(Simd::detect(), row_start, second, x, y, q, cut2, fx, fy)
+    dipole_forces_with(Simd::detect(), layout, scratch, x, y, q, cut2, fx, fy)
 }
 
 #[allow(clippy::too_many_arguments)]
 fn dipole_forces_with(
     simd: Simd,
-    row_start: &[u32],
-    second: &[u32],
+    layout: &StripLayout,
+    s: &mut DipoleScratch,
     x: &[f64],
     y: &[f64],
     q: &[f64],
@@ -89,163 +62,116 @@ fn dipole_forces_with(
     fx: &mut [f64],
     fy: &mut [f64],
 ) {
-    let n = x.len();
-    let (y, q, fx, fy) = (&y[..n], &q[..n], &mut fx[..n], &mut fy[..n]);
-    // Every index is checked once here (a vectorised scan, cheaper than a check per load),
-    // which makes the unchecked accesses below sound.
-    assert!(second.iter().fold(0, |m, &j| m.max(j)) < n as u32 || second.is_empty());
-    let mut b = DipoleBlock {
-        dx: [0.0; BLOCK],
-        dy: [0.0; BLOCK],
-        qq: [0.0; BLOCK],
-        fx: [0.0; BLOCK],
-        fy: [0.0; BLOCK],
-        seg_start: [0; SEGMENTS + 1],
-        seg_fx: [0.0; SEGMENTS],
-        seg_fy: [0.0; SEGMENTS],
+    let n = layout.order.len();
+    assert!(x.len() == n && y.len() == n && q.len() == n && fx.len() == n && fy.len() == n);
+    // Every group's LANES positions lie within the padded scratch (which makes the unchecked
+    // loads of the pass sound), and every grain has its groups.
+    assert!(layout.groups.iter().all(|g| (g.start as usize) < n));
+    assert!(layout.group_start.len() == n + 1);
+    assert!(layout.group_start.last() == Some(&(layout.groups.len() as u32)));
+    // Padding: far beyond any cutoff, with no moment (and masked out by index anyway).
+    let fill = |v: &mut Vec<f64>, src: &[f64], pad: f64| {
+        v.clear();
+        v.extend(layout.order.iter().map(|&i| src[i as usize]));
+        v.resize(n + LANES, pad);
     };
-    let mut segments = Segments {
-        list: [Segment::default(); SEGMENTS],
-        len: 0,
-    };
-    let mut fill = 0;
-    // Sum of the current row's segments evaluated so far (carried across blocks).
-    let mut row_sum = (0.0, 0.0);
-    let flush = |b: &mut DipoleBlock,
-                 segments: &mut Segments,
-                 fill: usize,
-                 row_sum: &mut (f64, f64),
-                 fx: &mut [f64],
-                 fy: &mut [f64]| {
-        let segs = &segments.list[..segments.len];
-        for (k, s) in segs.iter().enumerate() {
-            b.seg_start[k] = s.at;
-        }
-        b.seg_start[segs.len()] = fill as u32;
-        simd.dipole_block(b, segs, (second, x, y, q), cut2);
-        for (k, s) in segs.iter().enumerate() {
-            let (lo, len, at) = (s.lo as usize, s.len as usize, s.at as usize);
-            let forces = b.fx[at..at + len].iter().zip(&b.fy[at..at + len]);
-            for (&j, (&fxk, &fyk)) in second[lo..lo + len].iter().zip(forces) {
-                // SAFETY: j < n = fx.len() = fy.len(), checked on entry.
-                unsafe {
-                    *fx.get_unchecked_mut(j as usize) += fxk;
-                    *fy.get_unchecked_mut(j as usize) += fyk;
-                }
-            }
-            row_sum.0 += b.seg_fx[k];
-            row_sum.1 += b.seg_fy[k];
-            if s.last {
-                fx[s.i as usize] -= row_sum.0;
-                fy[s.i as usize] -= row_sum.1;
-                *row_sum = (0.0, 0.0);
-            }
-        }
-        segments.len = 0;
-    };
-    for i in 0..n {
-        let (lo, hi) = (row_start[i] as usize, row_start[i + 1] as usize);
-        let mut start = lo;
-        while start < hi {
-            let end = hi.min(start + SEGMENT);
-            let padded = (end - start).div_ceil(LANES) * LANES;
-            if fill + padded > BLOCK {
-                flush(&mut b, &mut segments, fill, &mut row_sum, fx, fy);
-                fill = 0;
-            }
-            let at = fill;
-            // At most BLOCK / LANES segments fit in a block: the index cannot overflow.
-            segments.list[segments.len] = Segment {
-                i: i as u32,
-                last: end == hi,
-                lo: start as u32,
-                len: (end - start) as u32,
-                at: at as u32,
+    fill(&mut s.x, x, 1.0);
+    fill(&mut s.y, y, 0.0);
+    fill(&mut s.q, q, 0.0);
+    s.fx.clear();
+    s.fx.resize(n + LANES, 0.0);
+    s.fy.clear();
+    s.fy.resize(n + LANES, 0.0);
+    simd.dipole_pass(layout, s, cut2);
+    for (k, &i) in layout.order.iter().enumerate() {
+        fx[i as usize] += s.fx[k];
+        fy[i as usize] += s.fy[k];
+    }
+}
+
+/// The pair loop over the layout's groups; `s` holds the sorted, padded copies (length
+/// n + LANES) and every group lies within them (checked by the caller).
+#[inline(always)]
+fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
+    let n = layout.order.len();
+    let (xs, ys, qs) = (&s.x[..n + LANES], &s.y[..n + LANES], &s.q[..n + LANES]);
+    let (fxs, fys) = (&mut s.fx[..n + LANES], &mut s.fy[..n + LANES]);
+    let starts = &layout.group_start[..n + 1];
+    for k in 0..n {
+        let (xk, yk, qk) = (xs[k], ys[k], qs[k]);
+        // Own-force partial sums: x in lanes 0..LANES, y in LANES..2 LANES (one array, so
+        // that the compiler keeps each half in one vector register).
+        let mut sums = [0.0f64; 2 * LANES];
+        for g in &layout.groups[starts[k] as usize..starts[k + 1] as usize] {
+            let c = g.start as usize;
+            // SAFETY: c + LANES <= n + LANES = the scratch lengths (c < n, checked by the
+            // caller for every group).
+            let (xj, yj, qj, fxj, fyj) = unsafe {
+                (
+                    &*(xs.as_ptr().add(c) as *const [f64; LANES]),
+                    &*(ys.as_ptr().add(c) as *const [f64; LANES]),
+                    &*(qs.as_ptr().add(c) as *const [f64; LANES]),
+                    &mut *(fxs.as_mut_ptr().add(c) as *mut [f64; LANES]),
+                    &mut *(fys.as_mut_ptr().add(c) as *mut [f64; LANES]),
+                )
             };
-            segments.len += 1;
-            fill += padded;
-            start = end;
-        }
-    }
-    if fill > 0 {
-        flush(&mut b, &mut segments, fill, &mut row_sum, fx, fy);
-    }
-}
-
-/// Forces (on the second grains) of the block's first `segments` segments, zero beyond the
-/// cutoff, and the sum of each segment: 8 positional partial sums (entry k to sum k mod 8),
-/// combined in a fixed tree.
-#[inline(always)]
-fn dipole_block_generic(
-    b: &mut DipoleBlock,
-    segs: &[Segment],
-    (second, x, y, q): Grains,
-    cut2: f64,
-) {
-    for seg in segs {
-        let (i, lo, len, at) = (
-            seg.i as usize,
-            seg.lo as usize,
-            seg.len as usize,
-            seg.at as usize,
-        );
-        let (xi, yi, qi) = (x[i], y[i], q[i]);
-        let padded = len.div_ceil(LANES) * LANES;
-        let js = &second[lo..lo + len];
-        let (dx, dy, qq) = (
-            &mut b.dx[at..at + len],
-            &mut b.dy[at..at + len],
-            &mut b.qq[at..at + len],
-        );
-        for k in 0..len {
-            let j = js[k] as usize;
-            // SAFETY: every j < n = x.len() = y.len() = q.len(), checked by the caller.
-            unsafe {
-                dx[k] = x.get_unchecked(j) - xi;
-                dy[k] = y.get_unchecked(j) - yi;
-                qq[k] = qi * q.get_unchecked(j);
-            }
-        }
-        // Padding: a pair far beyond any cutoff, with no moment.
-        for k in at + len..at + padded {
-            b.dx[k] = 1.0;
-            b.dy[k] = 0.0;
-            b.qq[k] = 0.0;
-        }
-    }
-    let segments = segs.len();
-    for s in 0..segments {
-        let (lo, hi) = (b.seg_start[s] as usize, b.seg_start[s + 1] as usize);
-        let (mut sx, mut sy) = ([0.0f64; LANES], [0.0f64; LANES]);
-        let chunks = b.dx[lo..hi]
-            .chunks_exact(LANES)
-            .zip(b.dy[lo..hi].chunks_exact(LANES))
-            .zip(b.qq[lo..hi].chunks_exact(LANES))
-            .zip(b.fx[lo..hi].chunks_exact_mut(LANES))
-            .zip(b.fy[lo..hi].chunks_exact_mut(LANES));
-        for ((((dx, dy), qq), fx), fy) in chunks {
-            let dx: &[f64; LANES] = dx.try_into().unwrap();
-            let dy: &[f64; LANES] = dy.try_into().unwrap();
-            let qq: &[f64; LANES] = qq.try_into().unwrap();
-            let fx: &mut [f64; LANES] = fx.try_into().unwrap();
-            let fy: &mut [f64; LANES] = fy.try_into().unwrap();
+            let (a, b) = pair_group(xk, yk, qk, xj, yj, qj, g, cut2);
+            // One array at a time: the two force arrays could alias as far as the compiler
+            // knows, which would make an interleaved loop scalar.
+            add(fxj, &a);
+            add(fyj, &b);
             for l in 0..LANES {
-                let r2 = dx[l] * dx[l] + dy[l] * dy[l];
-                let (a, c) = dipole::pair_force_scaled(dx[l], dy[l], r2, qq[l]);
-                let (a, c) = if r2 < cut2 { (a, c) } else { (0.0, 0.0) };
-                fx[l] = a;
-                fy[l] = c;
-                sx[l] += a;
-                sy[l] += c;
+                sums[l] += a[l];
+                sums[LANES + l] += b[l];
             }
         }
-        b.seg_fx[s] = tree(sx);
-        b.seg_fy[s] = tree(sy);
+        fxs[k] -= tree(sums[..LANES].try_into().unwrap());
+        fys[k] -= tree(sums[LANES..].try_into().unwrap());
     }
 }
 
-/// The fixed combination of the 8 partial sums.
+/// Forces on the partners of one group of LANES sorted positions from grain (xk, yk) with
+/// scaled moment qk: zero beyond the cutoff and outside the group's lanes lo..hi. Written as
+/// whole-array operations so that it compiles to vector instructions.
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
+fn pair_group(
+    xk: f64,
+    yk: f64,
+    qk: f64,
+    xj: &[f64; LANES],
+    yj: &[f64; LANES],
+    qj: &[f64; LANES],
+    g: &PairGroup,
+    cut2: f64,
+) -> ([f64; LANES], [f64; LANES]) {
+    let (lo, hi) = (f64::from(g.lo), f64::from(g.hi));
+    let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
+    for l in 0..LANES {
+        let (dx, dy) = (xj[l] - xk, yj[l] - yk);
+        let r2 = dx * dx + dy * dy;
+        let (fa, fb) = dipole::pair_force_scaled(dx, dy, r2, qk * qj[l]);
+        // Lanes outside the group's lo..hi are masked out with float compares and
+        // non-short-circuit `&`s (branch-free).
+        let keep = (r2 < cut2) & (LANE_INDEX[l] >= lo) & (LANE_INDEX[l] < hi);
+        a[l] = if keep { fa } else { 0.0 };
+        b[l] = if keep { fb } else { 0.0 };
+    }
+    (a, b)
+}
+
+/// `acc += v`, lane by lane.
+#[inline(always)]
+fn add(acc: &mut [f64; LANES], v: &[f64; LANES]) {
+    for l in 0..LANES {
+        acc[l] += v[l];
+    }
+}
+
+/// The fixed combination of the 8 partial sums. Not inlined: inlined, the compiler pairs the
+/// x and y trees into 2-lane vectors and then keeps the pass's partial sums in that shape,
+/// with a shuffle per lane in the hot loop.
+#[inline(never)]
 fn tree(s: [f64; LANES]) -> f64 {
     ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
 }
@@ -274,33 +200,32 @@ impl Simd {
         Simd::Scalar
     }
 
-    /// Gathers and evaluates the block's segments; every index in `g.0` must be below the
-    /// length of the per-grain slices (checked by `dipole_forces_with`).
-    fn dipole_block(self, b: &mut DipoleBlock, segs: &[Segment], g: Grains, cut2: f64) {
+    /// Runs [`dipole_pass_generic`] with this instruction set (same preconditions).
+    fn dipole_pass(self, layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
         match self {
-            Simd::Scalar => dipole_block_generic(b, segs, g, cut2),
+            Simd::Scalar => dipole_pass_generic(layout, s, cut2),
             // SAFETY: the features were detected on this CPU by `Simd::detect`.
             #[cfg(target_arch = "x86_64")]
-            Simd::Avx2 => unsafe { x86::dipole_block_avx2(b, segs, g, cut2) },
+            Simd::Avx2 => unsafe { x86::dipole_pass_avx2(layout, s, cut2) },
             // SAFETY: as above.
             #[cfg(target_arch = "x86_64")]
-            Simd::Avx512 => unsafe { x86::dipole_block_avx512(b, segs, g, cut2) },
+            Simd::Avx512 => unsafe { x86::dipole_pass_avx512(layout, s, cut2) },
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{dipole_block_generic, DipoleBlock, Grains, Segment};
+    use super::{dipole_pass_generic, DipoleScratch, StripLayout};
 
     #[target_feature(enable = "avx2")]
-    pub(super) fn dipole_block_avx2(b: &mut DipoleBlock, s: &[Segment], g: Grains, c: f64) {
-        dipole_block_generic(b, s, g, c)
+    pub(super) fn dipole_pass_avx2(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
+        dipole_pass_generic(l, s, c)
     }
 
     #[target_feature(enable = "avx512f")]
-    pub(super) fn dipole_block_avx512(b: &mut DipoleBlock, s: &[Segment], g: Grains, c: f64) {
-        dipole_block_generic(b, s, g, c)
+    pub(super) fn dipole_pass_avx512(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
+        dipole_pass_generic(l, s, c)
     }
 }
 
@@ -328,22 +253,29 @@ mod tests {
     fn every_instruction_set_gives_the_scalar_bits_and_the_direct_sum() {
         let mut rng = Rng::new(5);
         let n = 3000;
-        let x: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.04)).collect();
-        let y: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.02)).collect();
+        // A dense slab with empty regions and an outlier: many strips, short and long ranges.
+        let mut x: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.06)).collect();
+        let mut y: Vec<f64> = (0..n).map(|_| rng.uniform_in(0.0, 0.02)).collect();
         let q: Vec<f64> = (0..n).map(|_| rng.uniform_in(1e-6, 2e-6)).collect();
-        let (mut row_start, mut second) = (vec![0u32], Vec::new());
-        for i in 0..n {
-            // Rows of 0 to ~200 pairs: empty rows, partial lanes, several segments and blocks.
-            for j in i + 1..(i + 1 + (i * 7) % 200).min(n) {
-                second.push(j as u32);
-            }
-            row_start.push(second.len() as u32);
-        }
-        let cut2 = 0.005f64 * 0.005;
+        x[7] = 0.5;
+        y[7] = 0.3;
+        let (cut, skin) = (0.005f64, 0.0005);
+        let mut layout = StripLayout::default();
+        layout.update(&x, &y, cut + skin, skin);
+        let cut2 = cut * cut;
         let run = |simd: Simd| {
             let (mut fx, mut fy) = (vec![0.0; n], vec![0.0; n]);
+            let mut scratch = DipoleScratch::default();
             dipole_forces_with(
-                simd, &row_start, &second, &x, &y, &q, cut2, &mut fx, &mut fy,
+                simd,
+                &layout,
+                &mut scratch,
+                &x,
+                &y,
+                &q,
+                cut2,
+                &mut fx,
+                &mut fy,
             );
             (fx, fy)
         };
@@ -353,12 +285,12 @@ mod tests {
         if std::arch::is_x86_feature_detected!("avx2") {
             assert_eq!(run(Simd::Avx2), scalar);
         }
-        // The same forces summed pair by pair: equal to rounding.
+        // Every pair within the cutoff, summed pair by pair (brute force over all pairs):
+        // equal to rounding, so the layout misses no pair and counts none twice.
         let (mut fx, mut fy) = (vec![0.0; n], vec![0.0; n]);
         let mut within = 0;
         for i in 0..n {
-            for &j in &second[row_start[i] as usize..row_start[i + 1] as usize] {
-                let j = j as usize;
+            for j in i + 1..n {
                 let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
                 let r2 = dx * dx + dy * dy;
                 if r2 < cut2 {
@@ -371,10 +303,21 @@ mod tests {
                 }
             }
         }
-        assert!(within > 10_000);
+        assert!(within > 100_000);
         let scale = fx.iter().chain(&fy).fold(0.0f64, |m, f| m.max(f.abs()));
         for (a, b) in scalar.0.iter().chain(&scalar.1).zip(fx.iter().chain(&fy)) {
             assert!((a - b).abs() <= 1e-13 * scale, "{a} vs {b}");
         }
+        // The rectangle costs: candidates within a factor ~2 of the pairs within reach.
+        let reach2 = (cut + skin) * (cut + skin);
+        let mut within_reach = 0u64;
+        for i in 0..n {
+            for j in i + 1..n {
+                let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
+                within_reach += u64::from(dx * dx + dy * dy <= reach2);
+            }
+        }
+        let ratio = layout.candidates() as f64 / within_reach as f64;
+        assert!((1.0..2.0).contains(&ratio), "{ratio}");
     }
 }
