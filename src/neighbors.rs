@@ -261,24 +261,26 @@ pub const RANGES: usize = 1 + STRIPS_PER_REACH;
 pub const GROUP_LANES: usize = 8;
 
 /// Candidate partners `start + lo .. start + hi` (sorted positions, `lo < hi ≤ GROUP_LANES`,
-/// `start` a multiple of [`GROUP_LANES`]) of one grain.
+/// `start` a multiple of [`GROUP_LANES`]) of one grain. `lo` and `hi` are stored as floats,
+/// the form in which the kernel compares them with its lane numbers.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PairGroup {
     pub start: u32,
-    pub lo: u8,
-    pub hi: u8,
+    pub lo: f64,
+    pub hi: f64,
 }
 
 /// The dipole pass's neighbour structure: the grains sorted into horizontal strips of height
 /// `reach / STRIPS_PER_REACH` and by x inside each strip, and, for every grain (in that sorted
 /// order), [`RANGES`] ranges of sorted positions that hold every partner closer than `reach`
 /// (m): the grains after it in its own strip with x ≤ x_i + reach, and in each of the strips
-/// above, those with |x − x_i| ≤ reach. Every pair within reach is covered exactly once (by
+/// above, those with |x − x_i| ≤ √(reach² − gap²), gap the height of the strip's bottom above
+/// grain i (or zero). Every pair within reach is covered exactly once (by
 /// the grain that comes first in the sorted order) and every partner lies after its grain.
 ///
 /// Unlike a pair list, the partners of a grain are *contiguous* in the sorted order, so the
 /// kernel loads positions and adds forces with whole vectors instead of per-pair gathers and
-/// scatters. The price is a rectangle instead of a half disk: about 1.5 times as many
+/// scatters. The price is a staircase instead of a half disk: about 1.25 times as many
 /// candidate pairs as pairs within reach (with three strips per reach), and the lanes of
 /// partly used vector groups. Kept, like a Verlet list, until some grain has
 /// moved half the skin (the caller's `reach` includes the skin). The sorted order depends on
@@ -394,6 +396,7 @@ impl StripLayout {
         for k in 0..n {
             let s = strip_of[self.order[k] as usize] as usize;
             let (xk, end) = (xs[k], self.strip_start[s + 1] as usize);
+            let yk = y[self.order[k] as usize];
             let own = k + 1 + xs[k + 1..end].partition_point(|&v| v <= xk + reach);
             self.ranges.push([k as u32 + 1, own as u32]);
             for t in s + 1..=s + STRIPS_PER_REACH {
@@ -405,9 +408,18 @@ impl StripLayout {
                     self.strip_start[t] as usize,
                     self.strip_start[t + 1] as usize,
                 );
+                // A partner in strip t is at least `gap` above grain k, so within reach only
+                // if |dx| ≤ √(reach² − gap²): the higher strips need narrower x ranges. (The
+                // margin covers the rounding of the strip index.)
+                let gap = (ymin + t as f64 * height - yk - 1e-9 * reach).max(0.0);
+                if gap >= reach {
+                    self.ranges.push([0, 0]);
+                    continue;
+                }
+                let half_width = (reach * reach - gap * gap).sqrt();
                 let strip = &xs[a..b];
-                let lo = a + strip.partition_point(|&v| v < xk - reach);
-                let hi = a + strip.partition_point(|&v| v <= xk + reach);
+                let lo = a + strip.partition_point(|&v| v < xk - half_width);
+                let hi = a + strip.partition_point(|&v| v <= xk + half_width);
                 self.ranges.push([lo as u32, hi as u32]);
             }
         }
@@ -417,8 +429,8 @@ impl StripLayout {
             while start < hi {
                 self.groups.push(PairGroup {
                     start: start as u32,
-                    lo: lo.saturating_sub(start) as u8,
-                    hi: (hi - start).min(GROUP_LANES) as u8,
+                    lo: lo.saturating_sub(start) as f64,
+                    hi: (hi - start).min(GROUP_LANES) as f64,
                 });
                 start += GROUP_LANES;
             }
@@ -623,7 +635,7 @@ mod tests {
             }
         }
         assert!(seen.values().all(|&c| c == 1));
-        let groups: usize = layout.groups.iter().map(|g| (g.hi - g.lo) as usize).sum();
+        let groups: f64 = layout.groups.iter().map(|g| g.hi - g.lo).sum();
         assert_eq!(
             groups as u64,
             layout.candidates(),

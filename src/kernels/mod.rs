@@ -125,8 +125,9 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
                 sums[LANES + l] += b[l];
             }
         }
-        fxs[k] -= tree(sums[..LANES].try_into().unwrap());
-        fys[k] -= tree(sums[LANES..].try_into().unwrap());
+        let (sx, sy) = trees(&sums);
+        fxs[k] -= sx;
+        fys[k] -= sy;
     }
 }
 
@@ -145,7 +146,7 @@ fn pair_group(
     g: &PairGroup,
     cut2: f64,
 ) -> ([f64; LANES], [f64; LANES]) {
-    let (lo, hi) = (f64::from(g.lo), f64::from(g.hi));
+    let (lo, hi) = (g.lo, g.hi);
     let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
         let (dx, dy) = (xj[l] - xk, yj[l] - yk);
@@ -168,12 +169,27 @@ fn add(acc: &mut [f64; LANES], v: &[f64; LANES]) {
     }
 }
 
-/// The fixed combination of the 8 partial sums. Not inlined: inlined, the compiler pairs the
-/// x and y trees into 2-lane vectors and then keeps the pass's partial sums in that shape,
-/// with a shuffle per lane in the hot loop.
+/// The fixed combination of LANES partial sums, neighbours first:
+/// ((s0 + s1) + (s2 + s3)) + ((s4 + s5) + (s6 + s7)) for 8 lanes.
+#[inline(always)]
+fn tree(mut s: [f64; LANES]) -> f64 {
+    let mut width = LANES;
+    while width > 1 {
+        width /= 2;
+        for l in 0..width {
+            s[l] = s[2 * l] + s[2 * l + 1];
+        }
+    }
+    s[0]
+}
+
+/// The trees of a grain's x sums (`sums[..LANES]`) and y sums (`sums[LANES..]`). Not
+/// inlined: inlined, the compiler pairs the two trees into 2-lane vectors and then keeps the
+/// pass's partial sums in that shape, with a shuffle per lane in the hot loop.
 #[inline(never)]
-fn tree(s: [f64; LANES]) -> f64 {
-    ((s[0] + s[1]) + (s[2] + s[3])) + ((s[4] + s[5]) + (s[6] + s[7]))
+fn trees(sums: &[f64; 2 * LANES]) -> (f64, f64) {
+    let (x, y) = sums.split_at(LANES);
+    (tree(x.try_into().unwrap()), tree(y.try_into().unwrap()))
 }
 
 /// The instruction set chosen for this machine.
