@@ -65,6 +65,10 @@ int main(void) {
     c = def;
     c.left_wall = 2;
     refused_config("left_wall", c);
+    CHECK(def.magnetic_refresh_interval == 1); /* the paper's model: dipoles every step */
+    c = def;
+    c.magnetic_refresh_interval = 0;
+    refused_config("magnetic_refresh_interval", c);
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(5, 0.0, &c));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(MAGPILE_SET_A, -3.0, &c));
 

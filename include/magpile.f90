@@ -81,6 +81,7 @@ module magpile
     integer(c_int32_t) :: bottom_mode
     integer(c_int32_t) :: removal
     integer(c_int32_t) :: insertion_mode
+    integer(c_int64_t) :: magnetic_refresh_interval
   end type magpile_config
 
   type, bind(c) :: magpile_contact

@@ -269,6 +269,11 @@ typedef struct magpile_config {
      * `MAGPILE_INSERTION_FIRED` or `MAGPILE_INSERTION_GENTLE`.
      */
     int32_t insertion_mode;
+    /**
+     * Steps between evaluations of the magnetic forces (≥ 1): 1 (default) is the paper's
+     * model, k > 1 reuses them for k − 1 steps (multiple-time-step mode).
+     */
+    uint64_t magnetic_refresh_interval;
 } magpile_config;
 
 /**

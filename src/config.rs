@@ -95,6 +95,13 @@ pub struct Config {
     pub force_ratio_gravity: f64,
     /// Magnetic cutoff distance in mean diameters (paper: 6.25).
     pub magnetic_cutoff_diameters: f64,
+    /// Steps between evaluations of the magnetic forces (a count, ≥ 1). 1, the default, is the
+    /// paper's model: every pair every step. k > 1 is the multiple-time-step mode: the magnetic
+    /// forces are computed at one step and reused for the next k − 1 (and recomputed at once
+    /// when grains are added or removed or f changes); contacts, walls and gravity are
+    /// evaluated every step. It divides the cost of the dipoles by about k; how far k can go
+    /// without changing a pile's statistics is measured in `docs/multiple_time_step.md`.
+    pub magnetic_refresh_interval: u64,
     /// Whether the frictional left wall at x = 0 is present.
     pub left_wall: bool,
     /// The bottom at y = 0, 0 ≤ x ≤ L.
@@ -165,6 +172,7 @@ impl Default for Config {
             insertion_rest_speed: 0.05,
             side_wall_fraction: 0.0,
             max_speed: 50.0,
+            magnetic_refresh_interval: 1,
         }
     }
 }
@@ -323,6 +331,12 @@ impl Config {
         require_range("side_wall_fraction", self.side_wall_fraction, 0.0, 1.0)?;
         require_positive("max_speed", self.max_speed)?;
         require_finite("max_speed", self.max_speed)?;
+        if !(1..=10_000).contains(&self.magnetic_refresh_interval) {
+            return Err(Error::InvalidArgument(format!(
+                "magnetic_refresh_interval must be 1 (every step) to 10000 steps, got {}",
+                self.magnetic_refresh_interval
+            )));
+        }
         Ok(())
     }
 }
@@ -375,6 +389,7 @@ impl Config {
             InsertionMode::Fired => 0,
             InsertionMode::Gentle => 1,
         });
+        w.u64(self.magnetic_refresh_interval);
     }
 
     /// Restores a configuration saved by [`Config::save`].
@@ -409,8 +424,10 @@ impl Config {
                 ))
             }
         };
+        let magnetic_refresh_interval = r.u64("config")?;
         let c = Config {
             seed,
+            magnetic_refresh_interval,
             time_step: f[0],
             gravity: f[1],
             density: f[2],

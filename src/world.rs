@@ -158,6 +158,13 @@ pub struct World {
     dipole_layout: StripLayout,
     /// The dipole pass's sorted copies of the grains (not saved: rebuilt every step).
     dipole_scratch: kernels::DipoleScratch,
+    /// Multiple-time-step mode (`magnetic_refresh_interval` k > 1): the magnetic forces (N)
+    /// of the last evaluation, per grain, reused until `magnetic_age` reaches k or
+    /// `magnetic_stale` is set (grains added or removed, f changed).
+    magnetic_fx: Vec<f64>,
+    magnetic_fy: Vec<f64>,
+    magnetic_age: u64,
+    magnetic_stale: bool,
     failure: Option<Error>,
 }
 
@@ -206,6 +213,10 @@ impl World {
             contact_stiffness: Vec::new(),
             dipole_layout: StripLayout::default(),
             dipole_scratch: kernels::DipoleScratch::default(),
+            magnetic_fx: Vec::new(),
+            magnetic_fy: Vec::new(),
+            magnetic_age: 0,
+            magnetic_stale: true,
             failure: None,
         };
         world.set_force_ratio(world.cfg.force_ratio)?;
@@ -243,6 +254,7 @@ impl World {
             self.p.moment[i] =
                 dipole::scaled_moment(dipole::dipole_moment(m, 2.0 * self.p.radius[i]));
         }
+        self.magnetic_stale = true;
         Ok(())
     }
 
@@ -354,6 +366,7 @@ impl World {
     fn invalidate_pair_lists(&mut self) {
         self.contact_list.invalidate();
         self.dipole_layout.invalidate();
+        self.magnetic_stale = true;
     }
 
     /// Advances `steps` steps. On numerical instability the world stops at the offending step,
@@ -634,17 +647,46 @@ impl World {
         if self.cfg.force_ratio > 0.0 {
             let cut2 = d.cutoff * d.cutoff;
             let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
-            self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
-            kernels::dipole_forces(
-                &self.dipole_layout,
-                &mut self.dipole_scratch,
-                &p.x,
-                &p.y,
-                &p.moment,
-                cut2,
-                &mut p.fx,
-                &mut p.fy,
-            );
+            let every = self.cfg.magnetic_refresh_interval;
+            if every == 1 {
+                self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
+                kernels::dipole_forces(
+                    &self.dipole_layout,
+                    &mut self.dipole_scratch,
+                    &p.x,
+                    &p.y,
+                    &p.moment,
+                    cut2,
+                    &mut p.fx,
+                    &mut p.fy,
+                );
+            } else {
+                if self.magnetic_stale || self.magnetic_age >= every || self.magnetic_fx.len() != n
+                {
+                    self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
+                    self.magnetic_fx.clear();
+                    self.magnetic_fx.resize(n, 0.0);
+                    self.magnetic_fy.clear();
+                    self.magnetic_fy.resize(n, 0.0);
+                    kernels::dipole_forces(
+                        &self.dipole_layout,
+                        &mut self.dipole_scratch,
+                        &p.x,
+                        &p.y,
+                        &p.moment,
+                        cut2,
+                        &mut self.magnetic_fx,
+                        &mut self.magnetic_fy,
+                    );
+                    self.magnetic_age = 0;
+                    self.magnetic_stale = false;
+                }
+                for i in 0..n {
+                    p.fx[i] += self.magnetic_fx[i];
+                    p.fy[i] += self.magnetic_fy[i];
+                }
+                self.magnetic_age += 1;
+            }
         }
 
         // Side walls: skipped at eta = 0.
@@ -911,6 +953,10 @@ impl World {
         self.contact_list.save(&mut w);
         w.f64s(&self.contact_stiffness);
         self.dipole_layout.save(&mut w);
+        w.f64s(&self.magnetic_fx);
+        w.f64s(&self.magnetic_fy);
+        w.u64(self.magnetic_age);
+        w.bool(self.magnetic_stale);
         Ok(crate::checkpoint::seal(&w.buf))
     }
 
@@ -982,6 +1028,15 @@ impl World {
         world.contact_list = PairList::load(&mut r)?;
         world.contact_stiffness = r.f64s("stiffness")?;
         world.dipole_layout = StripLayout::load(&mut r)?;
+        world.magnetic_fx = r.f64s("magnetic forces")?;
+        world.magnetic_fy = r.f64s("magnetic forces")?;
+        world.magnetic_age = r.u64("magnetic forces")?;
+        world.magnetic_stale = r.bool("magnetic forces")?;
+        if world.magnetic_fx.len() != world.magnetic_fy.len() {
+            return Err(Error::InvalidArgument(
+                "checkpoint is corrupt: magnetic forces".into(),
+            ));
+        }
         if !r.finished() {
             return Err(Error::InvalidArgument(
                 "checkpoint is corrupt: trailing data".into(),

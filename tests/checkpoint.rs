@@ -35,6 +35,14 @@ fn resumed_runs_are_bit_identical() {
             bottom_length_diameters: 12.0,
             ..Config::paper(PaperSet::C, 2.0)
         },
+        // Multiple time steps: the checkpoint at step 80 001 falls inside a refresh interval,
+        // so the held forces must be restored.
+        Config {
+            insertion_interval: 400,
+            bottom_length_diameters: 12.0,
+            magnetic_refresh_interval: 7,
+            ..Config::paper(PaperSet::A, 10.0)
+        },
         Config {
             insertion_interval: 600,
             bottom_length_diameters: 12.0,

@@ -354,6 +354,102 @@ fn two_dipoles_at_contact() {
 }
 
 #[test]
+fn the_multiple_time_step_mode_holds_the_magnetic_force_for_k_steps() {
+    // Two grains head to tail 3 D apart, no gravity: they attract and start to move.
+    let k = 10;
+    let c = Config {
+        force_ratio: 25.0,
+        gravity: 0.0,
+        magnetic_refresh_interval: k,
+        ..Config::empty()
+    };
+    let mut exact = World::new(Config {
+        magnetic_refresh_interval: 1,
+        ..c.clone()
+    })
+    .unwrap();
+    let mut held = World::new(c).unwrap();
+    for w in [&mut exact, &mut held] {
+        w.add_particle(grain(0.0, 0.0, 0.0, 0.0)).unwrap();
+        w.add_particle(grain(0.0, 3.0 * D, 0.0, 0.0)).unwrap();
+    }
+    let force = |w: &World| (w.particles()[1].fx, w.particles()[1].fy);
+    exact.step(1).unwrap();
+    held.step(1).unwrap();
+    // The first step evaluates the forces: the same bits as the exact mode.
+    let first = force(&held);
+    assert_eq!(first, force(&exact));
+    assert!(first.1 < 0.0, "attraction");
+    for _ in 1..k {
+        exact.step(1).unwrap();
+        held.step(1).unwrap();
+        // Held: the same bits for k steps, while the exact force grows as the grains close in.
+        assert_eq!(force(&held), first);
+        assert!(force(&exact).1 < first.1);
+    }
+    // Step k + 1 evaluates again, at the positions of that step.
+    exact.step(1).unwrap();
+    held.step(1).unwrap();
+    let again = force(&held);
+    assert!(again.1 < first.1);
+    // The held forces lag by at most k steps: the refreshed force is within the exact
+    // force's change over those steps (here ~1e-4 relative) of the exact one.
+    let exact_now = force(&exact).1;
+    assert!(
+        ((again.1 - exact_now) / exact_now).abs() < 1e-3,
+        "{again:?} {exact_now}"
+    );
+}
+
+#[test]
+fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps() {
+    // The two-dipole probe measures the force at the first step, which every mode evaluates.
+    let f = 6.0;
+    let mg = mass() * Config::default().force_ratio_gravity;
+    for k in [2, 10, 50] {
+        let c = Config {
+            force_ratio: f,
+            magnetic_refresh_interval: k,
+            ..Config::empty()
+        };
+        let mut w = World::new(c).unwrap();
+        w.add_particle(grain(0.0, 0.0, 0.0, 0.0)).unwrap();
+        w.add_particle(grain(0.0, D, 0.0, 0.0)).unwrap();
+        w.step(1).unwrap();
+        let fy = w.particles()[1].fy;
+        // As in `two_dipoles_at_contact`: f·m·g to rounding.
+        assert!((fy / (-f * mg) - 1.0).abs() < 1e-12, "k = {k}: {fy}");
+    }
+    // Head-on collisions of two magnetized grains side by side (repelling with f·m·g/2 at
+    // contact, ~1 % of the Hertz force at 0.5 m/s). Holding the magnetic force for k = 10
+    // steps (50 µs, while the gap closes by 3 % of D) changes it by ~12 %, so the
+    // restitution by ~1e-3 of itself at most, and the contact duration (25 steps) not at all
+    // within a step.
+    for v in [0.1, 0.5, 1.0] {
+        let magnetized = |k| Config {
+            force_ratio: f,
+            magnetic_refresh_interval: k,
+            ..elastic()
+        };
+        let exact = head_on(magnetized(1), v);
+        let held = head_on(magnetized(10), v);
+        let dt = Config::default().time_step;
+        assert!(
+            (exact.duration - held.duration).abs() <= 1.01 * dt,
+            "v = {v}: {} vs {}",
+            exact.duration,
+            held.duration
+        );
+        assert!(
+            (exact.restitution - held.restitution).abs() < 1e-3 * exact.restitution,
+            "v = {v}: {} vs {}",
+            exact.restitution,
+            held.restitution
+        );
+    }
+}
+
+#[test]
 fn dipole_force_is_minus_the_gradient_of_the_energy() {
     let c = Config {
         force_ratio: 10.0,
@@ -388,8 +484,19 @@ fn dipole_force_is_minus_the_gradient_of_the_energy() {
 
 #[test]
 fn momentum_is_conserved_with_walls_off() {
+    momentum_is_conserved(1);
+}
+
+#[test]
+fn momentum_is_conserved_with_walls_off_in_the_multiple_time_step_mode() {
+    // Held magnetic forces are still pairwise opposite: the same bound holds.
+    momentum_is_conserved(10);
+}
+
+fn momentum_is_conserved(magnetic_refresh_interval: u64) {
     let c = Config {
         force_ratio: 6.0,
+        magnetic_refresh_interval,
         ..Config::empty()
     };
     let mut w = World::new(c).unwrap();

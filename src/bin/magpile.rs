@@ -307,6 +307,10 @@ fn config_fields(c: &Config) -> Vec<(&'static str, String)> {
         ("insertion_rest_speed", c.insertion_rest_speed.to_string()),
         ("side_wall_fraction", c.side_wall_fraction.to_string()),
         ("max_speed", c.max_speed.to_string()),
+        (
+            "magnetic_refresh_interval",
+            c.magnetic_refresh_interval.to_string(),
+        ),
     ]
 }
 
@@ -379,6 +383,7 @@ fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
         "insertion_rest_speed" => c.insertion_rest_speed = num(v)?,
         "side_wall_fraction" => c.side_wall_fraction = num(v)?,
         "max_speed" => c.max_speed = num(v)?,
+        "magnetic_refresh_interval" => c.magnetic_refresh_interval = int(v)?,
         _ => {
             return Err(Failure::Usage(format!(
                 "unknown parameter `{name}` (see `magpile run --list-params`)"

@@ -98,6 +98,9 @@ pub struct magpile_config {
     pub removal: i32,
     /// `MAGPILE_INSERTION_FIRED` or `MAGPILE_INSERTION_GENTLE`.
     pub insertion_mode: i32,
+    /// Steps between evaluations of the magnetic forces (≥ 1): 1 (default) is the paper's
+    /// model, k > 1 reuses them for k − 1 steps (multiple-time-step mode).
+    pub magnetic_refresh_interval: u64,
 }
 
 fn flag(name: &str, v: i32) -> Result<bool, FfiError> {
@@ -153,6 +156,7 @@ impl magpile_config {
                 InsertionMode::Fired => MAGPILE_INSERTION_FIRED,
                 InsertionMode::Gentle => MAGPILE_INSERTION_GENTLE,
             },
+            magnetic_refresh_interval: c.magnetic_refresh_interval,
         }
     }
 
@@ -226,6 +230,7 @@ impl magpile_config {
             insertion_rest_speed: self.insertion_rest_speed,
             side_wall_fraction: self.side_wall_fraction,
             max_speed: self.max_speed,
+            magnetic_refresh_interval: self.magnetic_refresh_interval,
         };
         c.validate()?;
         Ok(c)
