@@ -3,12 +3,14 @@
 //! ```text
 //! cargo run --release --example bench                  # all piles, 20 000 steps, best of 3
 //! cargo run --release --example bench -- --steps 5000 --repeats 1 --only 6
+//! cargo run --release --example bench -- --refresh 1,10,20 --only 6   # multiple time steps
 //! cargo run --release --example bench -- --regenerate   # rebuild benches/data/ (minutes)
 //! ```
 //!
 //! Each pile is loaded from `benches/data/pile_f<f>.txt` into a world with
 //! `Config::paper(PaperSet::A, f)` (insertion every 3000 steps and removal on the right, as in
-//! the paper; dipoles computed every step) and run for `--steps` steps. Reported per pile: ns
+//! the paper; dipoles computed every step, or every k steps with `--refresh k`, the
+//! multiple-time-step mode) and run for `--steps` steps. Reported per pile: ns
 //! per particle-step (wall time of `World::step` over Σ grains × steps, best repeat; also the
 //! thread's CPU time, which on a shared machine leaves out the waits for a core), dipole
 //! pairs within the cutoff (mean of samples taken every 1000 steps, outside the timing) and
@@ -163,8 +165,12 @@ struct Run {
     pairs_per_second: f64,
 }
 
-fn run(f: f64, grains: &[ParticleState], steps: u64) -> Run {
-    let mut w = World::from_snapshot(Config::paper(PaperSet::A, f), grains).unwrap();
+fn run(f: f64, refresh: u64, grains: &[ParticleState], steps: u64) -> Run {
+    let cfg = Config {
+        magnetic_refresh_interval: refresh,
+        ..Config::paper(PaperSet::A, f)
+    };
+    let mut w = World::from_snapshot(cfg, grains).unwrap();
     let chunk = 1000;
     let (mut seconds, mut cpu_seconds) = (0.0, 0.0);
     let (mut particle_steps, mut pair_steps) = (0u64, 0u64);
@@ -221,25 +227,34 @@ fn main() {
         }
         return;
     }
+    let refresh: Vec<u64> = match args.iter().position(|a| a == "--refresh") {
+        Some(i) => args[i + 1].split(',').map(|k| k.parse().unwrap()).collect(),
+        None => vec![1],
+    };
     println!("{steps} steps per pile, best of {repeats}\n");
     println!(
-        "| f | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
+        "| f | k | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &f in &ratios {
         let grains = load(f);
-        let best = (0..repeats)
-            .map(|_| run(f, &grains, steps))
-            .min_by(|a, b| a.ns_per_particle_step.total_cmp(&b.ns_per_particle_step))
-            .unwrap();
-        println!(
-            "| {f} | {} | {:.1} | {:.1} | {:.0} | {:.3e} | {:.1} MiB |",
-            best.grains,
-            best.ns_per_particle_step,
-            best.cpu_ns_per_particle_step,
-            best.pairs,
-            best.pairs_per_second,
-            peak_memory_kib() as f64 / 1024.0
-        );
+        for &k in &refresh {
+            if f == 0.0 && k > 1 {
+                continue;
+            }
+            let best = (0..repeats)
+                .map(|_| run(f, k, &grains, steps))
+                .min_by(|a, b| a.ns_per_particle_step.total_cmp(&b.ns_per_particle_step))
+                .unwrap();
+            println!(
+                "| {f} | {k} | {} | {:.1} | {:.1} | {:.0} | {:.3e} | {:.1} MiB |",
+                best.grains,
+                best.ns_per_particle_step,
+                best.cpu_ns_per_particle_step,
+                best.pairs,
+                best.pairs_per_second,
+                peak_memory_kib() as f64 / 1024.0
+            );
+        }
     }
 }

@@ -1010,6 +1010,10 @@ impl Summary {
                 Json::Num(world.damping_constant()),
             ),
             (
+                "magnetic_refresh_interval".into(),
+                Json::Int(world.config().magnetic_refresh_interval),
+            ),
+            (
                 "magpile_version".into(),
                 Json::Str(env!("CARGO_PKG_VERSION").into()),
             ),

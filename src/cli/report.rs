@@ -242,16 +242,26 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
 
     // Runs table.
     let _ = writeln!(md, "## The runs\n");
-    let _ = writeln!(md, "| run | f | set | seed | insertions | steady | particles | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "k is the multiple-time-step interval (magnetic forces every k steps; 1 = the paper's model, and every run at f = 0, where there are no magnetic forces).\n");
+    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+    );
     for r in &runs {
+        // Runs older than the multiple-time-step mode computed the dipoles every step.
+        let k = r
+            .values
+            .get("magnetic_refresh_interval")
+            .map_or("1", |v| v.as_str());
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {:.0} | {:.0} |",
             r.name,
             r.num("f"),
             r.text("set"),
             r.num("seed"),
+            k,
             r.num("insertions"),
             r.text("steady_state_reached"),
             r.num("particles_mean"),
