@@ -393,6 +393,14 @@ fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
     Ok(())
 }
 
+/// Peak resident memory of this process (MiB), from Linux's VmHWM; `None` elsewhere.
+fn peak_rss_mib() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib / 1024.0)
+}
+
 fn quick_default() -> Result<(), Failure> {
     println!("magpile {}: quick default run — the paper's set (a), f = 6, one grain every 3000 steps of 5 µs,", env!("CARGO_PKG_VERSION"));
     println!("1100 insertions: the pile forms and starts to overflow (the paper: 12000; `magpile help` for full runs).\n");
@@ -1012,6 +1020,10 @@ impl Summary {
             (
                 "magnetic_refresh_interval".into(),
                 Json::Int(world.config().magnetic_refresh_interval),
+            ),
+            (
+                "peak_rss_mib".into(),
+                peak_rss_mib().map_or(Json::Null, Json::Num),
             ),
             (
                 "magpile_version".into(),
