@@ -9,6 +9,9 @@ Benchmarks (in this order; see docs/peers.md):
     static      a committed set of disks settles under gravity in a box
     pile        the paper's pile at f = 0 (set a), shortened
     dipoles     LAMMPS only: two-dipole forces
+    cost        only when asked for (--bench cost): ns per particle-step of magpile and every
+                installed peer on magpile's committed steady piles (benches/data/), all in one
+                invocation; PEERS_COST_STEPS (20000), PEERS_COST_REPEATS (1)
 
 Each peer's input scripts live in ctests/peers/<peer>/; this script passes every number to them
 (computed in model.py from the paper's constants), runs them in a scratch directory, converts
@@ -36,7 +39,8 @@ REF = os.path.join(HERE, "reference")
 SPEEDS = [0.05, 0.1, 0.5, 1.0, 2.0]
 # Oblique wall impacts: normal speed 0.5 m/s, tangential speed from rolling to gross sliding.
 OBLIQUE_VT = [0.01, 0.05, 0.2, 0.5, 1.0, 2.0, 3.0, 5.0]
-ENV = dict(os.environ, OMPI_MCA_mca_base_component_show_load_errors="0")
+# One thread everywhere (the peers are single-core runs; the cost benchmark needs it).
+ENV = dict(os.environ, OMPI_MCA_mca_base_component_show_load_errors="0", OMP_NUM_THREADS="1")
 
 A_DAMP = None
 
@@ -556,6 +560,287 @@ def lammps_pile(exe, work):
     write_reference(f"pile_{pile_set}_lammps{suffix}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
+# ----------------------------------------------------------------------------- cost
+
+ROOT = os.path.dirname(os.path.dirname(HERE))
+COST_STEPS = int(os.environ.get("PEERS_COST_STEPS", "20000"))
+COST_REPEATS = int(os.environ.get("PEERS_COST_REPEATS", "1"))
+COST_RESPA = 10  # dipoles every 10 steps (magpile: --refresh 10)
+COST_SKIN = 0.25 * M.D_MEAN  # magpile's Verlet skin (contacts and dipoles), also in LAMMPS/LIGGGHTS
+COST_F = [0.0, 6.0, 25.0]
+
+
+def cost_pile(f):
+    """The committed bench pile at force ratio f: rows x y vx vy omega diameter frozen (SI)."""
+    path = os.path.join(ROOT, "benches", "data", f"pile_f{f:g}.txt")
+    rows = [[float(t) for t in l.split()] for l in open(path) if l.strip() and not l.startswith("#")]
+    return path, rows
+
+
+def cost_box():
+    """The box of pile.py (x up to L + cutoff + 5 mm, y from -2 cm: grains that fall past the
+    edge are lost and dropped on the way down)."""
+    return (-0.001, 51.25 * M.D_MEAN + 6.25 * M.D_MEAN + 0.005, -0.02, 0.1, -0.001, 0.001)
+
+
+def lammps_moment(f, d):
+    """LAMMPS's electric moment for a grain of diameter d at force ratio f: S = M pi d^3 / 6 with
+    the paper's M(f) (src/interactions/dipole.rs), p = S sqrt((mu0/4pi) / qqr2e) (dipoles.in)."""
+    mag = math.sqrt(f / 1e-7 * M.RHO * M.G * M.D_MEAN / math.pi)
+    return mag * math.pi * d ** 3 / 6 * math.sqrt(1e-7 / LAMMPS_QQR2E_SI)
+
+
+def cost_data_file(path, rows, f, style):
+    """A LAMMPS/LIGGGHTS data file of the pile: type 1 mobile, 2 frozen; style "sphere"
+    (id type diameter density x y z), "dipole" (hybrid sphere dipole: id type x y z diameter
+    density q mux muy muz) or "liggghts" (3 types, the third for the wall material)."""
+    xlo, xhi, ylo, yhi, zlo, zhi = cost_box()
+    if style == "liggghts":
+        zlo, zhi = -0.002, 0.002
+    with open(path, "w") as out:
+        out.write(f"magpile bench pile, f = {f:g}\n\n{len(rows)} atoms\n")
+        out.write(f"{3 if style == 'liggghts' else 2} atom types\n")
+        out.write(f"{xlo!r} {xhi!r} xlo xhi\n{ylo!r} {yhi!r} ylo yhi\n{zlo!r} {zhi!r} zlo zhi\n\n")
+        out.write("Atoms\n\n")
+        for i, (x, y, vx, vy, w, d, frozen) in enumerate(rows, 1):
+            t = 2 if frozen else 1
+            if style == "dipole":
+                out.write(f"{i} {t} {x!r} {y!r} 0.0 {d!r} {M.RHO!r} 0.0 0.0 {lammps_moment(f, d)!r} 0.0\n")
+            else:
+                out.write(f"{i} {t} {d!r} {M.RHO!r} {x!r} {y!r} 0.0\n")
+        out.write("\nVelocities\n\n")
+        for i, (x, y, vx, vy, w, d, frozen) in enumerate(rows, 1):
+            if frozen:
+                vx = vy = w = 0.0
+            out.write(f"{i} {vx!r} {vy!r} 0.0 0.0 0.0 {w!r}\n")
+
+
+def parse_loop(log):
+    """(loop wall seconds, steps, atoms at the end, CPU fraction, mean thermo atoms) from a
+    LAMMPS/LIGGGHTS log."""
+    import re
+
+    text = open(log).read()
+    m = re.search(r"Loop time of ([0-9.eE+-]+) on 1 procs for (\d+) steps with (\d+) atoms", text)
+    if not m:
+        raise RuntimeError(f"no 'Loop time' line in {log}")
+    cpu = re.search(r"([0-9.]+)% CPU use", text[m.end():])
+    atoms, thermo = [], False
+    for line in text[:m.start()].splitlines():
+        t = line.split()
+        if t[:2] == ["Step", "Atoms"]:
+            thermo, atoms = True, []
+            continue
+        if thermo and len(t) == 2 and t[0].isdigit() and t[1].isdigit():
+            atoms.append(int(t[1]))
+    mean_atoms = sum(atoms) / len(atoms) if atoms else float(m.group(3))
+    return (float(m.group(1)), int(m.group(2)), int(m.group(3)),
+            float(cpu.group(1)) / 100 if cpu else float("nan"), mean_atoms)
+
+
+def loadavg():
+    try:
+        return open("/proc/loadavg").read().split()[0]
+    except OSError:
+        return "nan"
+
+
+def cost_lammps(exe, work, f, respa):
+    path, rows = cost_pile(f)
+    dip = int(f > 0)
+    data = os.path.join(work, f"lammps_f{f:g}.data")
+    cost_data_file(data, rows, f, "dipole" if dip else "sphere")
+    m_mean = M.mass(M.D_MEAN)
+    steps = COST_STEPS // respa if respa > 1 else COST_STEPS
+    vars_ = {"data": data, "dip": dip, "respa": respa, "kn": M.KN,
+             "etap": 2 * M.E_STAR * damping() / (m_mean / 2), "etaw": 2 * M.E_STAR * damping() / m_mean,
+             "xgt": lammps_xgt_static(), "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G,
+             "dt": M.DT, "skin": COST_SKIN, "cut": 6.25 * M.D_MEAN, "cutlj": 1e-6,
+             "d_mean": M.D_MEAN, "nsteps": steps, "thermo": max(steps // 20, 1)}
+    log = os.path.join(work, f"lammps_f{f:g}_k{respa}.log")
+    cmd = [exe, "-in", os.path.join(HERE, "lammps", "cost.in"), "-log", log, "-screen", "none",
+           "-nocite"] + var_args(vars_)
+    load = loadavg()
+    run(cmd, work, log + ".out")
+    wall, nsteps, n_end, cpu, n_mean = parse_loop(log)
+    inner = nsteps * respa if respa > 1 else nsteps
+    return {"code": "lammps", "f": f, "k": respa, "grains": len(rows), "grains_end": n_end,
+            "steps": inner, "wall_s": wall, "cpu_frac": cpu,
+            "ns_wall": wall * 1e9 / (n_mean * inner), "ns_cpu": wall * cpu * 1e9 / (n_mean * inner),
+            "load": load, "cmd": shorten(cmd, work).replace(ROOT + "/", "")}
+
+
+def cost_liggghts(exe, work):
+    path, rows = cost_pile(0.0)
+    data = os.path.join(work, "liggghts_f0.data")
+    cost_data_file(data, rows, 0.0, "liggghts")
+    vars_ = {"data": data, "youngs": M.E, "poisson": M.NU, "e": M.RESTITUTION,
+             "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "skin": COST_SKIN,
+             "nsteps": COST_STEPS, "thermo": max(COST_STEPS // 20, 1)}
+    log = os.path.join(work, "liggghts_f0.log")
+    cmd = [exe, "-in", os.path.join(HERE, "liggghts", "cost.in"), "-log", log] + var_args(vars_)
+    load = loadavg()
+    run(cmd, work, log + ".out")
+    wall, nsteps, n_end, cpu, n_mean = parse_loop(log)  # LIGGGHTS prints no "% CPU use": nan
+    return {"code": "liggghts", "f": 0.0, "k": 1, "grains": len(rows), "grains_end": n_end,
+            "steps": nsteps, "wall_s": wall, "cpu_frac": cpu,
+            "ns_wall": wall * 1e9 / (n_mean * nsteps), "ns_cpu": wall * cpu * 1e9 / (n_mean * nsteps),
+            "load": load, "cmd": shorten(cmd, work)}
+
+
+def cost_yade(exe, work):
+    import json
+
+    path, rows = cost_pile(0.0)
+    out = os.path.join(work, "yade_f0.txt")
+    params = {"pile": path, "youngs": M.E, "poisson": M.NU, "rho": M.RHO, "e": M.RESTITUTION,
+              "mup": M.MU_PARTICLE, "muw": M.MU_WALL, "g": M.G, "dt": M.DT,
+              "verlet_dist": 0.5 * COST_SKIN, "nsteps": COST_STEPS, "out": out}
+    pfile = os.path.join(work, "yade_cost.json")
+    with open(pfile, "w") as fh:
+        json.dump(params, fh)
+    cmd = ["env", f"PEERS_PARAMS={pfile}", exe, "-j", "1", "-n", "-x", os.path.join(HERE, "yade", "cost.py")]
+    load = loadavg()
+    run(cmd, work, os.path.join(work, "yade_f0.log"))
+    wall, cpu, nsteps, bodies = open(out).read().split()
+    wall, cpu, nsteps = float(wall), float(cpu), int(nsteps)
+    return {"code": "yade", "f": 0.0, "k": 1, "grains": len(rows), "grains_end": int(bodies),
+            "steps": nsteps, "wall_s": wall, "cpu_frac": cpu / wall,
+            "ns_wall": wall * 1e9 / (len(rows) * nsteps), "ns_cpu": cpu * 1e9 / (len(rows) * nsteps),
+            "load": load, "cmd": shorten(cmd, work).replace(ROOT + "/", "")}
+
+
+def cost_magpile():
+    """magpile's own speed benchmark on the same piles (examples/bench.rs): its markdown table,
+    read by column name. It includes the paper's insertion (every 3000 steps) and removal."""
+    subprocess.run(["cargo", "build", "--release", "--example", "bench"], cwd=ROOT, check=True,
+                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    args = ["--steps", str(COST_STEPS), "--repeats", "1", "--refresh", f"1,{COST_RESPA}"]
+    exe = os.path.join(ROOT, "target", "release", "examples", "bench")
+    load = loadavg()
+    p = subprocess.run([exe] + args, cwd=ROOT, env=ENV, capture_output=True, text=True, check=True)
+    header, results = None, []
+    for line in p.stdout.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if header is None and "ns / particle-step" in cells:
+            header = cells
+            continue
+        if header and len(cells) == len(header) and cells[0] and not cells[0].startswith("-"):
+            row = dict(zip(header, cells))
+            f, k = float(row["f"]), int(row["k"])
+            ns, ns_cpu = float(row["ns / particle-step"]), float(row["(CPU time)"])
+            n = int(row["grains"])
+            results.append({"code": "magpile", "f": f, "k": k, "grains": n, "grains_end": None,
+                            "steps": COST_STEPS, "wall_s": ns * 1e-9 * n * COST_STEPS,
+                            "cpu_frac": ns_cpu / ns, "ns_wall": ns, "ns_cpu": ns_cpu, "load": load,
+                            "cmd": "cargo run --release --example bench -- " + " ".join(args)})
+    if not results:
+        raise RuntimeError("could not read the bench table:\n" + p.stdout[-2000:])
+    return results
+
+
+def git_describe():
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=ROOT, capture_output=True,
+                              text=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no", "src",
+                                "examples/bench.rs", "Cargo.toml"], cwd=ROOT, capture_output=True,
+                               text=True).stdout.strip()
+        return head + (" (with uncommitted changes in src/, examples/bench.rs or Cargo.toml)" if dirty else "")
+    except OSError:
+        return "unknown"
+
+
+def cost_bench(peers, keep=False):
+    """Times every code on the same committed piles in one invocation, COST_REPEATS rounds
+    (each round: magpile, then each peer, one process at a time); keeps the best round per
+    code and case (lowest wall ns per particle-step) and writes reference/cost.txt."""
+    work = tempfile.mkdtemp(prefix="peers-cost-")
+    versions, best, loads = {"magpile": "magpile " + git_describe()}, {}, [loadavg()]
+    exes = {p: shutil.which(PEERS[p][0]) for p in ("lammps", "liggghts", "yade") if p in peers}
+    for p, exe in exes.items():
+        if exe is None:
+            print(f"{p}: `{PEERS[p][0]}` not installed, skipped")
+    exes = {p: e for p, e in exes.items() if e}
+    if "lammps" in exes:
+        versions["lammps"] = lammps_version(exes["lammps"])
+    if "liggghts" in exes:
+        versions["liggghts"] = liggghts_version(exes["liggghts"], work)
+    if "yade" in exes:
+        versions["yade"] = yade_version(exes["yade"])
+    for rep in range(COST_REPEATS):
+        jobs = [("magpile", cost_magpile)]
+        if "lammps" in exes:
+            for f in COST_F:
+                for k in ([1] if f == 0 else [1, COST_RESPA]):
+                    jobs.append(("lammps", lambda f=f, k=k: [cost_lammps(exes["lammps"], work, f, k)]))
+        if "liggghts" in exes:
+            jobs.append(("liggghts", lambda: [cost_liggghts(exes["liggghts"], work)]))
+        if "yade" in exes:
+            jobs.append(("yade", lambda: [cost_yade(exes["yade"], work)]))
+        for name, job in jobs:
+            print(f"cost: round {rep + 1}/{COST_REPEATS}: {name} (load {loadavg()})", flush=True)
+            for r in job():
+                key = (r["code"], r["f"], r["k"])
+                print(f"  {r['code']} f = {r['f']:g} k = {r['k']}: {r['ns_wall']:.1f} ns wall, "
+                      f"{fmt_nan(r['ns_cpu'], 1)} ns CPU")
+                if key not in best or r["ns_wall"] < best[key]["ns_wall"]:
+                    best[key] = r
+            loads.append(loadavg())
+    if keep:
+        print(f"  scratch kept: {work}")
+    else:
+        shutil.rmtree(work, ignore_errors=True)
+    order = {"magpile": 0, "lammps": 1, "liggghts": 2, "yade": 3}
+    rows = sorted(best.values(), key=lambda r: (r["f"], r["k"], order[r["code"]]))
+    path = os.path.join(REF, "cost.txt")
+    with open(path, "w") as out:
+        out.write("# cost benchmark: ns per particle-step on magpile's committed steady piles\n")
+        for code, v in versions.items():
+            out.write(f"# version {code}: {v}\n")
+        out.write(f"# date: {datetime.datetime.now(datetime.timezone.utc).isoformat(timespec='seconds')}\n")
+        out.write("# generated by: python3 ctests/peers/run_peers.py --bench cost"
+                  f" (PEERS_COST_STEPS={COST_STEPS} PEERS_COST_REPEATS={COST_REPEATS})\n")
+        out.write(f"# machine: {cpu_model()}, {os.cpu_count()} logical CPUs; OMP_NUM_THREADS=1, one process at a time\n")
+        out.write("# load average (1 min) before the first run and after each: " + " ".join(loads) + "\n")
+        seen = set()
+        for r in rows:
+            if r["cmd"] not in seen:
+                out.write(f"# command: {r['cmd']}\n")
+                seen.add(r["cmd"])
+        out.write(f"# param dt = {M.DT!r}\n# param steps = {COST_STEPS}\n# param dipole_cutoff = {6.25 * M.D_MEAN!r}\n")
+        out.write(f"# param skin = {COST_SKIN!r}\n# param respa_inner_steps = {COST_RESPA}\n")
+        out.write("# note: ns = wall time of the timed loop (each code's own loop timer; setup excluded) / "
+                  "(mean grains in the system x steps); ns_cpu = the same with the loop's CPU time "
+                  "(LAMMPS's '% CPU use' of the loop, YADE's process_time, magpile's thread CPU time; LIGGGHTS prints none: '-')\n")
+        out.write("# note: k = steps between dipole evaluations (LAMMPS: run_style respa 2 k; magpile: "
+                  "--refresh k); f = 0 has no dipoles. Best of the rounds per row.\n")
+        out.write("# note: magpile inserts a grain every 3000 steps and removes grains past the edge; "
+                  "the peers only evolve the pile (grains_end = their grain count at the end)\n")
+        out.write("# columns: code f k grains grains_end steps wall_s cpu_fraction ns_per_particle_step "
+                  "ns_per_particle_step_cpu load_before\n")
+        for r in rows:
+            out.write(f"{r['code']} {r['f']:g} {r['k']} {r['grains']} "
+                      f"{'-' if r['grains_end'] is None else r['grains_end']} {r['steps']} "
+                      f"{r['wall_s']:.4f} {fmt_nan(r['cpu_frac'], 3)} {r['ns_wall']:.1f} {fmt_nan(r['ns_cpu'], 1)} "
+                      f"{r['load']}\n")
+    print(f"  wrote {os.path.relpath(path, ROOT)}")
+
+
+def fmt_nan(x, digits):
+    return "-" if x != x else f"{x:.{digits}f}"
+
+
+def cpu_model():
+    try:
+        for line in open("/proc/cpuinfo"):
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown CPU"
+
+
 # ----------------------------------------------------------------------------- driver
 
 PEERS = {
@@ -577,17 +862,27 @@ def main():
     args = ap.parse_args()
     os.makedirs(REF, exist_ok=True)
     failed = False
+    benches = args.bench.split(",")
+    if "cost" in benches:  # all codes in one invocation, so the ratios are meaningful
+        try:
+            cost_bench(args.only.split(","), args.keep)
+        except Exception as e:
+            print(f"cost FAILED: {e}")
+            failed = True
+        benches = [b for b in benches if b != "cost"]
+        if not benches:
+            return 1 if failed else 0
     for peer in args.only.split(","):
         if peer not in PEERS:
             print(f"{peer}: unknown peer (known: {', '.join(PEERS)})")
             continue
-        exe_name, benches = PEERS[peer]
+        exe_name = PEERS[peer][0]
         exe = shutil.which(exe_name)
         if exe is None:
             print(f"{peer}: `{exe_name}` not installed, skipped (apt-get install -y {peer})")
             continue
-        for bench in args.bench.split(","):
-            fn = benches.get(bench)
+        for bench in benches:
+            fn = PEERS[peer][1].get(bench)
             if fn is None:
                 print(f"{peer}: benchmark {bench} not available for this peer, skipped")
                 continue
