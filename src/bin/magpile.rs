@@ -1,7 +1,8 @@
 //! `magpile`: the command-line program.
 //!
 //! * `magpile` (no arguments) — the quick default: the paper's set (a) at f = 6, at the paper's
-//!   insertion rate, for about a minute; prints particles, outflow, angle of repose, roughness.
+//!   insertion rate, 1100 insertions (a few CPU minutes); prints particles, outflow, angle of
+//!   repose, roughness.
 //! * `magpile run [options]` — one simulation with the paper's defaults (12000 insertions),
 //!   every model parameter settable, results in `--out DIR`.
 //! * `magpile surface [--alpha A] [--mode general|regularized] FILE` — the surface analysis
