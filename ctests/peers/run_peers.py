@@ -7,7 +7,7 @@ Benchmarks (in this order; see docs/peers.md):
     collisions  head-on grain-grain and grain-wall impacts at 0.05 ... 2 m/s
     oblique     grain-wall impacts at 0.5 m/s normal speed with tangential speed (friction)
     static      a committed set of disks settles under gravity in a box
-    pile        the paper's pile at f = 0 (set a), shortened
+    pile        the paper's pile (set a, f = 0; PEERS_PILE_SET, PEERS_PILE_F, PEERS_PILE_GAMMA), shortened
     dipoles     LAMMPS only: two-dipole forces
     cost        only when asked for (--bench cost): ns per particle-step of magpile and every
                 installed peer on magpile's committed steady piles (benches/data/), all in one
@@ -507,7 +507,8 @@ def lammps_xgt_static():
 
 
 def lammps_pile(exe, work):
-    """Set (a) or (b) (PEERS_PILE_SET) at f = 0, shortened to PILE_INSERTIONS insertions (the
+    """Set (a) or (b) (PEERS_PILE_SET) at f = PEERS_PILE_F (default 0; f > 0: dipoles with
+    LAMMPS's torque removed, file suffix "-f<f>"), shortened to PILE_INSERTIONS insertions (the
     paper: 12000). With
     PEERS_PILE_GAMMA=static the slip damping is matched at resting contacts (file suffix
     "-gs"), otherwise at the impact overlap as in the other benchmarks."""
@@ -517,14 +518,17 @@ def lammps_pile(exe, work):
     pile_set = os.environ.get("PEERS_PILE_SET", "a")
     if pile_set not in ("a", "b"):
         raise RuntimeError("PEERS_PILE_SET must be a or b")
-    suffix = "-gs" if gamma_static else ""
+    force_ratio = float(os.environ.get("PEERS_PILE_F", "0"))
+    suffix = ("-gs" if gamma_static else "") + (f"-f{force_ratio:g}" if force_ratio > 0 else "")
 
     version = lammps_version(exe)
     py = "/usr/bin/python3"  # Debian's python3-lammps lives there
-    probe = subprocess.run([py, "-c", "import lammps, numpy"], capture_output=True, text=True)
+    probe = subprocess.run([py, "-c", "import lammps, numpy" + (", scipy" if force_ratio > 0 else "")],
+                           capture_output=True, text=True)
     if probe.returncode != 0:
-        raise RuntimeError("the pile needs Debian's python3-lammps and python3-numpy "
-                           "(apt-get install -y python3-lammps python3-numpy): " + probe.stderr[-300:])
+        raise RuntimeError("the pile needs Debian's python3-lammps and python3-numpy, and python3-scipy "
+                           "at f > 0 (apt-get install -y python3-lammps python3-numpy python3-scipy): "
+                           + probe.stderr[-300:])
     # python3-lammps loads "liblammps.so", which only liblammps-dev provides; a link to the
     # runtime library in the scratch directory does the same.
     libdir = os.path.join(work, "lib")
@@ -538,7 +542,8 @@ def lammps_pile(exe, work):
               "d_mean": M.D_MEAN, "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN,
               "impact_speed": 0.5, "interval": 3000, "insertions": PILE_INSERTIONS,
               "mode": "fired" if pile_set == "a" else "gentle", "rest_speed": 0.05,
-              "seed": PILE_SEED, "out": os.path.join(work, "pile"), "log": os.path.join(work, "log.lammps")}
+              "seed": PILE_SEED, "f": force_ratio,
+              "out": os.path.join(work, "pile"), "log": os.path.join(work, "log.lammps")}
     pfile = os.path.join(work, "pile.json")
     with open(pfile, "w") as f:
         json.dump(params, f)
@@ -549,14 +554,20 @@ def lammps_pile(exe, work):
         p = subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT)
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed; see {work}/pile.out")
+    notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"]
+    if force_ratio > 0:
+        removed, left, spin, nspin = open(params["out"] + "_torque.txt").read().split()
+        notes.append(f"f = {force_ratio:g}: LAMMPS's dipole torque removed every step (pile.py); largest "
+                     f"removed {float(removed):.4e} N m, largest left on a grain touching nothing "
+                     f"{float(left):.4e} N m, largest spin of a new grain after its first half step "
+                     f"{float(spin):.4e} rad/s ({nspin} grains), all sampled after each insertion")
     series = [[int(t) for t in l.split()] for l in open(params["out"] + "_series.txt")]
     final = [[float(t) for t in l.split()] for l in open(params["out"] + "_final.txt")]
     shown = {k: v for k, v in params.items() if k not in ("out", "log")}
     commands = ["PEERS_PARAMS=<json of the params below> LD_LIBRARY_PATH=<dir with liblammps.so> "
                 + shorten(cmd, work)]
     write_reference(f"pile_{pile_set}_lammps{suffix}_series.txt", "lammps", version, commands, shown,
-                    ["step", "grains_in_system", "frozen", "outflow_total"], series,
-                    notes=[f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"])
+                    ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
     write_reference(f"pile_{pile_set}_lammps{suffix}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 

@@ -1,4 +1,4 @@
-"""The paper's pile at f = 0, set (a) or (b), in LAMMPS (29Sep2021) through its Python module.
+"""The paper's pile, set (a) or (b), f = 0 or f > 0, in LAMMPS (29Sep2021) through its Python module.
 
 Run by ctests/peers/run_peers.py with Debian's /usr/bin/python3 (python3-lammps) and the
 parameters in the JSON file named by $PEERS_PARAMS. The contact law is collision.in's; what the
@@ -18,6 +18,22 @@ paper's geometry needs beyond stock LAMMPS is done here:
   the fixed schedule.
 * removal: grains farther than the cutoff 6.25 D from (L, 0) on its right are deleted at each
   insertion (magpile: every step; such a grain has fallen past the edge and touches nothing).
+* dipoles (f > 0, "f" in the parameters): atom_style hybrid sphere dipole, pair_style
+  hybrid/overlay granular lj/cut/dipole/cut with the LJ branch cut off at 1 um (never
+  evaluated) and the dipoles at the cutoff 6.25 D; moments vertical and fixed (nve/sphere
+  without update dipole), p = S sqrt((mu0/4pi)/qqr2e) with S = M pi d^3 / 6 and the paper's
+  M(f), as in dipoles.in. LAMMPS's dipole pair style also applies the torque p_i x E_j, which
+  the paper's model lacks; for vertical moments its z component on both grains of a pair is
+  -3 qqr2e p_i p_j dx dy / r^5 (dx, dy = x_i - x_j; the LAMMPS torques of benchmark 5,
+  reference/dipoles_lammps.txt, agree with it to rounding), and post_force subtracts exactly
+  that sum every step, so the torque left is the contacts' alone. The pairs come from this
+  script's own Verlet list (scipy's cKDTree, reach cutoff + 1 mm, rebuilt when a grain has
+  moved 0.5 mm or the grains changed; atom sorting is off so local indices stay put). After
+  each insertion the largest dipole torque removed, the largest torque left on a mobile grain
+  touching nothing and the spin of the new grain after its first half step (both rounding, if
+  the removal is right) are recorded: <out>_torque.txt. fix python/invoke has no setup hook, so
+  the half kick of a run's first step uses setup forces with the dipole torque still in: run()
+  computes that torque before each run and post_force takes its half kick back out of omega.
 
 Writes <out>_series.txt (step, grains in system, frozen, outflow total) at every insertion and
 <out>_final.txt (x y r) at the end.
@@ -35,13 +51,26 @@ P = json.load(open(os.environ["PEERS_PARAMS"]))
 L_BOTTOM = P["bottom_length"]
 RC = P["cutoff"]
 D_MEAN = P["d_mean"]
+F_RATIO = float(P.get("f", 0.0))
+DIPOLES = F_RATIO > 0.0
+QQR2E = 8.9876e9  # LAMMPS's 1/(4 pi eps0) in units si (checked against extract_global below)
+DIPOLE_SKIN = 1.0e-3  # reach of this script's own pair list beyond the cutoff
+
+GRANULAR = (f"hertz {P['kn']!r} {P['etap']!r} tangential linear_nohistory {P['xgt']!r} "
+            f"{P['mup']!r} damping viscoelastic limit_damping")
+if DIPOLES:
+    PAIR = (f"pair_style hybrid/overlay granular lj/cut/dipole/cut 1e-6 {RC!r}\n"
+            f"pair_coeff * * granular {GRANULAR}\npair_coeff * * lj/cut/dipole/cut 0.0 {D_MEAN!r}")
+    MAG = math.sqrt(F_RATIO / 1e-7 * P["rho"] * P["g"] * D_MEAN / math.pi)  # the paper's M(f)
+else:
+    PAIR = f"pair_style granular\npair_coeff * * {GRANULAR}"
 
 lmp = lammps(cmdargs=["-log", P["log"], "-screen", "none", "-nocite"])
 lmp.commands_string(f"""
 units           si
 dimension       2
-atom_style      sphere
-atom_modify     map yes
+atom_style      {"hybrid sphere dipole" if DIPOLES else "sphere"}
+atom_modify     map yes{" sort 0 0.0" if DIPOLES else ""}
 boundary        f f p
 region          box block -0.001 {L_BOTTOM + RC + 0.005!r} -0.02 0.1 -0.001 0.001
 create_box      2 box
@@ -49,8 +78,7 @@ comm_modify     vel yes
 neighbor        0.0002 bin
 neigh_modify    delay 0 every 1 check yes exclude type 2 2
 thermo_modify   lost ignore
-pair_style      granular
-pair_coeff      * * hertz {P['kn']!r} {P['etap']!r} tangential linear_nohistory {P['xgt']!r} {P['mup']!r} damping viscoelastic limit_damping
+{PAIR}
 fix             left all wall/gran granular hertz {P['kn']!r} {P['etaw']!r} tangential linear_nohistory {P['xgt']!r} {P['muw']!r} damping viscoelastic xplane 0.0 NULL
 fix             grav all gravity {P['g']!r} vector 0 -1 0
 fix             nve all nve/sphere
@@ -58,6 +86,9 @@ fix             plane all enforce2d
 timestep        {P['dt']!r}
 thermo          0
 """)
+
+if DIPOLES and abs(lmp.extract_global("qqr2e") - QQR2E) > 1e-9 * QQR2E:
+    raise RuntimeError("this LAMMPS's qqr2e is %r, not %r" % (lmp.extract_global("qqr2e"), QQR2E))
 
 _cache = {}
 
@@ -71,11 +102,89 @@ def _arrays(ptr):
     return n, get
 
 
+class DipolePairs:
+    """This script's Verlet list of grain pairs within RC + DIPOLE_SKIN, for the torque removal:
+    local indices i, j and c = 3 qqr2e p_i p_j per pair."""
+
+    def __init__(self):
+        self.ids = None
+        self.check = False  # set at insertions: record the residual torque of free grains
+        self.residual, self.removed, self.spin = [], [], []
+        self.pending = None  # dipole torques of the forces a run's setup computes (see run())
+
+    def build(self, x, ids, mu):
+        from scipy.spatial import cKDTree
+
+        pairs = cKDTree(x).query_pairs(RC + DIPOLE_SKIN, output_type="ndarray")
+        self.i, self.j = pairs[:, 0].copy(), pairs[:, 1].copy()
+        self.c = 3.0 * QQR2E * mu[self.i] * mu[self.j]
+        self.x_ref, self.ids = x.copy(), ids.copy()
+
+    def torque(self, x, ids, mu):
+        """z torque that lj/cut/dipole/cut put on each grain (vertical moments)."""
+        n = len(ids)
+        if (self.ids is None or len(self.ids) != n or not np.array_equal(self.ids, ids)
+                or np.max(np.sum((x - self.x_ref) ** 2, axis=1)) > (0.5 * DIPOLE_SKIN) ** 2):
+            self.build(x, ids, mu)
+        if len(self.i) == 0:
+            return np.zeros(n)
+        dx = x[self.i, 0] - x[self.j, 0]
+        dy = x[self.i, 1] - x[self.j, 1]
+        r2 = dx * dx + dy * dy
+        inside = r2 < RC * RC
+        t = np.where(inside, -self.c * dx * dy / (r2 * r2 * np.sqrt(r2)), 0.0)
+        return np.bincount(self.i, t, n) + np.bincount(self.j, t, n)
+
+    def free(self, x, r, n):
+        """Mobile-or-not grains touching no other grain and not the wall."""
+        touching = np.zeros(n, dtype=bool)
+        if len(self.i):
+            d = np.hypot(x[self.i, 0] - x[self.j, 0], x[self.i, 1] - x[self.j, 1])
+            hit = d < r[self.i] + r[self.j]
+            touching[self.i[hit]] = True
+            touching[self.j[hit]] = True
+        return ~touching & (x[:, 0] >= r)
+
+
+PAIRS = DipolePairs()
+
+
+def moments(get, n):
+    """The moments' y components. The shape must be given: in 2-D this python3-lammps returns
+    "mu" (4 doubles per atom) as an n x 2 array with a 2-double row stride, i.e. wrong rows."""
+    return np.array(get("mu", nelem=n, dim=4)[:, 1])
+
+
 def post_force(ptr, vflag):
     n, get = _arrays(ptr)
     if n == 0:
         return
     frozen = get("type")[:n] == 2
+    if DIPOLES:
+        x = np.array(get("x")[:n, :2])
+        ids = np.array(get("id")[:n])
+        mu = moments(get, n)
+        tau = PAIRS.torque(x, ids, mu)
+        torque = get("torque")[:n]
+        torque[:, 2] -= tau
+        if PAIRS.pending is not None:
+            # first step of a run: its initial half kick used the forces of the run's setup,
+            # which fix python/invoke does not see (no setup hook): take that dipole half kick
+            # dt/2 * tau / (0.4 m r^2) back out of omega (nve/sphere's inertia, linear in tau)
+            tau0, ids0 = PAIRS.pending
+            PAIRS.pending = None
+            if not np.array_equal(ids0, ids):
+                raise RuntimeError("local atom order changed inside a run")
+            r = get("radius")[:n]
+            get("omega")[:n, 2] -= 0.5 * P["dt"] * tau0 / (0.4 * get("rmass")[:n] * r * r)
+        if PAIRS.check:
+            PAIRS.check = False
+            free = PAIRS.free(x, np.array(get("radius")[:n]), n) & ~frozen
+            PAIRS.removed.append(float(np.max(np.abs(tau))))
+            PAIRS.residual.append(float(np.max(np.abs(torque[free, 2]))) if free.any() else 0.0)
+            newest = int(np.argmax(ids))  # inserted at rest without spin just before this run
+            if free[newest]:
+                PAIRS.spin.append(abs(float(get("omega")[newest, 2])))
     get("f")[:n][frozen] = 0.0
     get("torque")[:n][frozen] = 0.0
 
@@ -182,12 +291,26 @@ def try_insert(d, xn):
     mass = P["rho"] * math.pi * d ** 3 / 6
     lmp.command(f"set atom {new} diameter {d!r}")
     lmp.command(f"set atom {new} mass {mass!r} vx 0.0 vy {vy!r} omega 0.0 0.0 0.0")
+    if DIPOLES:
+        p = MAG * math.pi * d ** 3 / 6 * math.sqrt(1e-7 / QQR2E)
+        lmp.command(f"set atom {new} charge 0.0 dipole 0.0 {p!r} 0.0")
     return True
+
+
+def run(args):
+    """lmp.command("run " + args), with the dipole torque of the setup forces noted for
+    post_force to take back (see post_force)."""
+    if DIPOLES:
+        n, x, r, t, ids = state()
+        if n:
+            mu = moments(lmp.numpy.extract_atom, n)
+            PAIRS.pending = (PAIRS.torque(np.array(x[:, :2]), ids, mu), ids)
+    lmp.command("run " + args)
 
 
 postponed = 0
 step = 0
-lmp.command("run 1 post no")  # magpile inserts its first grain at the end of step 1
+run("1 post no")  # magpile inserts its first grain at the end of step 1
 step = 1
 for k in range(P["insertions"]):
     due = 1 + k * P["interval"]
@@ -195,16 +318,25 @@ for k in range(P["insertions"]):
     waited = False
     while not try_insert(d, xn):
         waited = True
-        lmp.command("run 10 pre no post no")
+        run("10 pre no post no")
         step += 10
     postponed += waited
     nxt = 1 + (k + 1) * P["interval"]
-    lmp.command(f"run {max(nxt - step, 1)} post no")
+    PAIRS.check = DIPOLES  # the next force evaluation records the residual torque
+    run(f"{max(nxt - step, 1)} post no")
     step = max(nxt, step + 1)
     remove_far()
     n, x, r, t, ids = state()
     series.append((step, n, int(np.sum(t == 2)), outflow))
 print("postponed insertions:", postponed)
+if DIPOLES:
+    print("max dipole torque removed: %.6e N m" % max(PAIRS.removed))
+    print("max torque left on a grain touching nothing: %.6e N m" % max(PAIRS.residual))
+    print("max spin of a new grain after its first half step: %.6e rad/s (%d grains)"
+          % (max(PAIRS.spin, default=0.0), len(PAIRS.spin)))
+    with open(P["out"] + "_torque.txt", "w") as f:
+        f.write("%.17g %.17g %.17g %d\n" % (max(PAIRS.removed), max(PAIRS.residual),
+                                            max(PAIRS.spin, default=0.0), len(PAIRS.spin)))
 
 with open(P["out"] + "_series.txt", "w") as f:
     for row in series:
