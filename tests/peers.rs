@@ -91,7 +91,8 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4), sets (a) and (b): several minutes each, so not run by default:
+/// The pile (benchmark 4), sets (a) and (b) at f = 0 and set (a) at f = 6 (LAMMPS with its
+/// dipole torque removed): several minutes each, so not run by default:
 /// `cargo test --release --test peers -- --ignored`. Besides the C program's checks, the angle
 /// of repose of the final snapshots (magpile's seeds and the LAMMPS runs) is measured with
 /// magpile's own analysis and printed.
@@ -101,28 +102,45 @@ fn pile_matches_lammps_statistically() {
     let dir = profile_dir().join("ctests-peers");
     std::fs::create_dir_all(&dir).unwrap();
     let reference = root().join("ctests/peers/reference");
-    for set in ["a", "b"] {
-        let prefix = dir.join(format!("pile_{set}_magpile"));
-        let out = build_and_run_with("peer_pile", &["3", prefix.to_str().unwrap(), set]);
-        assert!(out.contains("peer_pile: all checks passed"), "{out}");
+    // Every case runs even if an earlier one fails; the failures are reported together.
+    let mut failed = Vec::new();
+    for (set, f) in [("a", "0"), ("b", "0"), ("a", "6")] {
+        let fsuffix = if f == "0" {
+            String::new()
+        } else {
+            format!("-f{f}")
+        };
+        let prefix = dir.join(format!("pile_{set}{fsuffix}_magpile"));
+        let args = ["3", prefix.to_str().unwrap(), set, f];
+        let out = match std::panic::catch_unwind(|| build_and_run_with("peer_pile", &args)) {
+            Ok(out) if out.contains("peer_pile: all checks passed") => out,
+            _ => {
+                failed.push(format!("set ({set}) f = {f}"));
+                continue;
+            }
+        };
         if out.contains("compared nothing") {
             continue;
         }
         let angles: Vec<String> = (1..=3)
             .map(|s| {
-                let disks = read_disks(&dir.join(format!("pile_{set}_magpile_{s}.txt")));
+                let disks = read_disks(&dir.join(format!("pile_{set}{fsuffix}_magpile_{s}.txt")));
                 format!("{:.2}", angle_of_repose(&disks))
             })
             .collect();
-        println!("set ({set}) angle of repose (deg): magpile seeds {angles:?}");
+        println!("set ({set}) f = {f} angle of repose (deg): magpile seeds {angles:?}");
         for variant in ["-gs", ""] {
-            let file = reference.join(format!("pile_{set}_lammps{variant}_final.txt"));
+            let file = reference.join(format!("pile_{set}_lammps{variant}{fsuffix}_final.txt"));
             if file.exists() {
                 let angle = angle_of_repose(&read_disks(&file));
-                println!("set ({set}) angle of repose (deg): lammps{variant} {angle:.2}");
+                println!("set ({set}) f = {f} angle of repose (deg): lammps{variant} {angle:.2}");
             }
         }
     }
+    assert!(
+        failed.is_empty(),
+        "peer_pile failed for {failed:?} (output above)"
+    );
 }
 
 /// Measures the angle of repose of "x y r" snapshot files with magpile's analysis:
@@ -137,6 +155,7 @@ fn angle_of_repose_of_snapshots() {
             "pile_a_lammps_final.txt",
             "pile_a_lammps-gs_final.txt",
             "pile_b_lammps-gs_final.txt",
+            "pile_a_lammps-gs-f6_final.txt",
         ]
         .iter()
         .map(|f| r.join(f))

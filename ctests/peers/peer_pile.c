@@ -1,12 +1,13 @@
-/* Benchmark 4 of docs/peers.md: the paper's pile, set (a) at f = 0, shortened to the number of
- * insertions the LAMMPS references used (reference/pile_a_lammps{-gs,}_series.txt, "# param
- * insertions"; the paper has 12000). magpile runs it with several seeds; each LAMMPS run must
+/* Benchmark 4 of docs/peers.md: the paper's pile, set (a) or (b) at f = 0, or set (a) at f > 0,
+ * shortened to the number of insertions the LAMMPS references used
+ * (reference/pile_<set>_lammps{-gs,}[-f<f>]_series.txt, "# param insertions"; the paper has
+ * 12000). At f > 0 LAMMPS's dipole torque was removed every step (lammps/pile.py). magpile runs it with several seeds; each LAMMPS run must
  * fall inside the seed-to-seed scatter of each observable. The two LAMMPS runs differ only in
  * where its slip damping (proportional to the contact radius) equals magpile's constant
  * gamma_t: at a resting contact ("-gs", what a pile's friction mostly is) or at the overlap of a
  * 0.5 m/s impact (as in benchmark 2; 8 times smaller at rest).
  *
- *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b]
+ *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b] [f]
  *
  * With a prefix, each seed's final state is written to <prefix>_<seed>.txt as "x y r" lines
  * (m), the format of reference/pile_a_lammps*_final.txt, for the angle-of-repose analysis. */
@@ -51,9 +52,13 @@ int main(int argc, char **argv) {
     const char *prefix = argc > 3 && strcmp(argv[3], "-") != 0 ? argv[3] : NULL;
     char set = argc > 4 ? argv[4][0] : 'a';
     if (set != 'a' && set != 'b') set = 'a';
-    char variants[2][64];
-    snprintf(variants[0], sizeof variants[0], "pile_%c_lammps-gs_series.txt", set);
-    snprintf(variants[1], sizeof variants[1], "pile_%c_lammps_series.txt", set);
+    double force_ratio = argc > 5 ? atof(argv[5]) : 0.0;
+    if (!(force_ratio >= 0.0)) force_ratio = 0.0;
+    char fsuffix[32] = "";
+    if (force_ratio > 0.0) snprintf(fsuffix, sizeof fsuffix, "-f%g", force_ratio);
+    char variants[2][96];
+    snprintf(variants[0], sizeof variants[0], "pile_%c_lammps-gs%s_series.txt", set, fsuffix);
+    snprintf(variants[1], sizeof variants[1], "pile_%c_lammps%s_series.txt", set, fsuffix);
 
     double lq[2][NQ];
     int have[2] = {0, 0};
@@ -69,14 +74,15 @@ int main(int argc, char **argv) {
         have[w] = 1;
     }
     if (!insertions) {
-        printf("lammps: no reference file pile_%c_lammps*_series.txt, compared nothing\n", set);
+        printf("lammps: no reference file pile_%c_lammps*%s_series.txt, compared nothing\n", set,
+               fsuffix);
         return check_done("peer_pile");
     }
 
     double mq[MAXSEEDS][NQ];
     for (int s = 0; s < seeds; s++) {
         magpile_config c;
-        OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, 0.0, &c));
+        OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, force_ratio, &c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         magpile_sim *sim;
@@ -113,9 +119,9 @@ int main(int argc, char **argv) {
         magpile_sim_free(sim);
     }
 
-    printf("benchmark 4: pile, set (%c), f = 0, %ld insertions (the paper: 12000), %d magpile "
+    printf("benchmark 4: pile, set (%c), f = %g, %ld insertions (the paper: 12000), %d magpile "
            "seeds\n",
-           set, insertions, seeds);
+           set, force_ratio, insertions, seeds);
     printf("%-31s | %-19s | %-17s | %s\n", "quantity", "magpile mean +- sd", "lammps gamma@rest",
            "lammps gamma@impact");
     for (int q = 0; q < NQ; q++) {
@@ -126,7 +132,8 @@ int main(int argc, char **argv) {
         printf("%-31s | %8.1f +- %-7.1f | %17.1f | %17.1f\n", NAMES[q], m, sd,
                have[0] ? lq[0][q] : NAN, have[1] ? lq[1][q] : NAN);
         /* One LAMMPS run against the scatter of magpile's seeds: the codes share the contact
-         * law, walls, sticky bottom, insertion and removal rules; they differ in the slip
+         * law, walls, sticky bottom, insertion and removal rules (and at f > 0 the dipole
+         * forces, with LAMMPS's dipole torque removed); they differ in the slip
          * damping's dependence on the contact radius, LAMMPS's single damping eta for all grain
          * sizes, and the random streams. The LAMMPS value must lie within 3 sd of magpile's
          * mean (times sqrt(1 + 1/seeds) for the mean's own error), with a floor of 3 grains for
@@ -134,8 +141,20 @@ int main(int argc, char **argv) {
          * this catches gross disagreements only; docs/peers.md reads the numbers. */
         double tol = 3.0 * sd * sqrt(1.0 + 1.0 / seeds);
         if (tol < 3.0) tol = 3.0;
+        /* The first outflow (q = 3, -1 = none yet) is a number only where every run had one:
+         * a short f > 0 pile may end before it spills (a mean of -1s and insertion numbers
+         * means nothing). Then it is only printed; a LAMMPS run that spilled more than 3 grains
+         * where no magpile seed did (or the reverse) still fails, through the outflow total. */
+        int comparable = 1;
+        if (q == 3) {
+            for (int s = 0; s < seeds; s++)
+                if (mq[s][3] < 0) comparable = 0;
+            for (int w = 0; w < 2; w++)
+                if (have[w] && lq[w][3] < 0) comparable = 0;
+            if (!comparable) printf("%-31s   (not compared: some run had no outflow)\n", "");
+        }
         for (int w = 0; w < 2; w++)
-            if (have[w]) CHECK(fabs(lq[w][q] - m) <= tol);
+            if (have[w] && comparable) CHECK(fabs(lq[w][q] - m) <= tol);
     }
     return check_done("peer_pile");
 }
