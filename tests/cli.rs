@@ -281,7 +281,12 @@ fn files_without_timing(dir: &std::path::Path) -> Vec<(String, String)> {
         let text = std::fs::read_to_string(dir.join(f)).unwrap();
         let kept: Vec<&str> = text
             .lines()
-            .filter(|l| !l.contains("wall_seconds") && !l.contains("ns_per_particle_step"))
+            // Measurements of the machine, not results: time and peak memory.
+            .filter(|l| {
+                !l.contains("wall_seconds")
+                    && !l.contains("ns_per_particle_step")
+                    && !l.contains("peak_rss_mib")
+            })
             .collect();
         out.push((f.to_string(), kept.join("\n")));
     }
