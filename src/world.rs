@@ -648,8 +648,24 @@ impl World {
             let cut2 = d.cutoff * d.cutoff;
             let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
             let every = self.cfg.magnetic_refresh_interval;
-            if every == 1 {
+            // Exact mode: the forces go straight into the step's sums. Multiple time steps:
+            // into the held arrays, evaluated when due, added every step.
+            let exact = every == 1;
+            let due =
+                self.magnetic_stale || self.magnetic_age >= every || self.magnetic_fx.len() != n;
+            if exact || due {
                 self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
+                let (fx, fy) = if exact {
+                    (&mut p.fx, &mut p.fy)
+                } else {
+                    self.magnetic_fx.clear();
+                    self.magnetic_fx.resize(n, 0.0);
+                    self.magnetic_fy.clear();
+                    self.magnetic_fy.resize(n, 0.0);
+                    self.magnetic_age = 0;
+                    self.magnetic_stale = false;
+                    (&mut self.magnetic_fx, &mut self.magnetic_fy)
+                };
                 kernels::dipole_forces(
                     &self.dipole_layout,
                     &mut self.dipole_scratch,
@@ -657,30 +673,11 @@ impl World {
                     &p.y,
                     &p.moment,
                     cut2,
-                    &mut p.fx,
-                    &mut p.fy,
+                    fx,
+                    fy,
                 );
-            } else {
-                if self.magnetic_stale || self.magnetic_age >= every || self.magnetic_fx.len() != n
-                {
-                    self.dipole_layout.update(&p.x, &p.y, d.cutoff + skin, skin);
-                    self.magnetic_fx.clear();
-                    self.magnetic_fx.resize(n, 0.0);
-                    self.magnetic_fy.clear();
-                    self.magnetic_fy.resize(n, 0.0);
-                    kernels::dipole_forces(
-                        &self.dipole_layout,
-                        &mut self.dipole_scratch,
-                        &p.x,
-                        &p.y,
-                        &p.moment,
-                        cut2,
-                        &mut self.magnetic_fx,
-                        &mut self.magnetic_fy,
-                    );
-                    self.magnetic_age = 0;
-                    self.magnetic_stale = false;
-                }
+            }
+            if !exact {
                 for i in 0..n {
                     p.fx[i] += self.magnetic_fx[i];
                     p.fy[i] += self.magnetic_fy[i];
