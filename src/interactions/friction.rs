@@ -21,7 +21,10 @@
 pub fn tangential_force(slip: f64, gamma: f64, mu: f64, normal: f64) -> f64 {
     let viscous = gamma * slip.abs();
     let coulomb = mu * normal;
-    -viscous.min(coulomb).copysign(slip)
+    // The smaller of the two with a plain comparison (see `hertz::normal_force`): a NaN slip
+    // stays NaN.
+    let magnitude = if coulomb < viscous { coulomb } else { viscous };
+    -magnitude.copysign(slip)
 }
 
 #[cfg(test)]

@@ -45,7 +45,14 @@ pub fn normal_force(k: f64, damping: f64, overlap: f64, overlap_rate: f64) -> f6
         return 0.0;
     }
     let sqrt_overlap = overlap.sqrt();
-    (k * sqrt_overlap * (overlap + 1.5 * damping * overlap_rate)).max(0.0)
+    let force = k * sqrt_overlap * (overlap + 1.5 * damping * overlap_rate);
+    // Clipped at zero with a plain comparison: one instruction (`f64::max` adds NaN
+    // handling), and a NaN force stays NaN instead of becoming a silent 0.
+    if force < 0.0 {
+        0.0
+    } else {
+        force
+    }
 }
 
 /// Elastic energy (J) stored in a Hertz contact: (2/5)·k·δ^{5/2}.
