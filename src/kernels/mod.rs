@@ -12,7 +12,9 @@ use crate::neighbors::{PairGroup, StripLayout, GROUP_LANES};
 
 /// Vector width of the kernel's loops, and number of partial sums of a grain's own force.
 const LANES: usize = GROUP_LANES;
-/// 0, 1, …, LANES − 1 as floats (for the range-end mask).
+// `LANE_INDEX` and `tree` are written out for 8 lanes.
+const _: () = assert!(LANES == 8);
+/// 0, 1, …, LANES − 1 as floats (for the mask of a group's lanes lo..hi).
 const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 
 /// The dipole pass's per-step copies of the grains in the layout's sorted order, padded by
@@ -29,12 +31,12 @@ pub(crate) struct DipoleScratch {
 /// Adds the dipole force of every pair of the layout closer than √`cut2` (m) to `fx`, `fy`
 /// (N): Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments.
 ///
-/// The grains are copied into the layout's sorted order; for each grain k, each of its
-/// ranges of partners is walked in whole groups of 8 sorted positions from the range's start
-/// (lanes past the range's end, or beyond the cutoff, give exactly zero), each partner's force
-/// is added to it with vector loads and stores, and k loses the sum of its pairs: 8
-/// positional partial sums (group lane l to sum l) over its ranges in order, combined in a
-/// fixed tree. Every sum's order is fixed by the layout alone, so every instruction set gives
+/// The grains are copied into the layout's sorted order; for each grain k, its groups (its
+/// ranges of partners cut into 8 sorted positions aligned to multiples of 8) are evaluated in
+/// order (lanes outside a group's lo..hi, or beyond the cutoff, give exactly zero), each
+/// partner's force is added to it with vector loads and stores, and k loses the sum of its
+/// pairs: 8 positional partial sums (group lane l to sum l) over its groups in order,
+/// combined in a fixed tree. Every sum's order is fixed by the layout alone, so every instruction set gives
 /// the same bits.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dipole_forces(
