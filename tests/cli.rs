@@ -248,6 +248,47 @@ fn run_writes_a_summary_and_its_data() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+
+    // `report` tells a heap from a tower: the same run, once as it is and once with one grain
+    // placed 2 bottom lengths (20 D̄) up, which makes it taller than 1.5 bottom lengths.
+    let sweep = tmp("report-sweep");
+    for name in ["heap_run", "tower_run"] {
+        let to = sweep.join(name);
+        std::fs::create_dir_all(&to).unwrap();
+        for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
+            std::fs::copy(dir.join(f), to.join(f)).unwrap();
+        }
+    }
+    let mut tower = std::fs::read_to_string(dir.join("final.txt")).unwrap();
+    tower.push_str("4e-3 16e-3 4e-4 0 99999\n");
+    std::fs::write(sweep.join("tower_run/final.txt"), tower).unwrap();
+    let out = magpile()
+        .arg("report")
+        .arg(&sweep)
+        .arg("--out")
+        .arg(sweep.join("report"))
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let report = std::fs::read_to_string(sweep.join("report/report.md")).unwrap();
+    let row = |name: &str| {
+        report
+            .lines()
+            .find(|l| l.starts_with(&format!("| {name} |")))
+            .unwrap_or_else(|| panic!("no row for {name}:\n{report}"))
+            .to_string()
+    };
+    assert!(!row("heap_run").contains("tower"), "{}", row("heap_run"));
+    assert!(
+        row("tower_run").contains("**tower**"),
+        "{}",
+        row("tower_run")
+    );
+    assert!(report.contains("left out of every fit and figure below: tower_run."));
 }
 
 #[test]

@@ -34,6 +34,43 @@ impl Run {
             .unwrap_or_default()
     }
 
+    /// Height of the pile's top (highest grain's top, m) over the length of the bottom (m),
+    /// from `final.txt` and `config.txt`; NaN when either is missing.
+    pub fn height_over_bottom(&self) -> f64 {
+        let config = std::fs::read_to_string(self.dir.join("config.txt")).unwrap_or_default();
+        let value = |name: &str| -> f64 {
+            config
+                .lines()
+                .find_map(|l| l.strip_prefix(name)?.trim_start().strip_prefix('='))
+                .and_then(|v| v.trim().parse().ok())
+                .unwrap_or(f64::NAN)
+        };
+        let mean_diameter = 0.5 * (value("diameter_min") + value("diameter_max"));
+        let bottom = value("bottom_length_diameters") * mean_diameter;
+        let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
+            return f64::NAN;
+        };
+        let top = text
+            .lines()
+            .filter(|l| !l.starts_with('#'))
+            .filter_map(|l| {
+                let mut c = l.split_whitespace().map(|t| t.parse::<f64>().ok());
+                let (_, y, r) = (c.next()??, c.next()??, c.next()??);
+                Some(y + r)
+            })
+            .fold(f64::NAN, f64::max);
+        top / bottom
+    }
+
+    /// Whether the final state is a heap: no taller than 1.5 times its bottom is long, a mean
+    /// slope of 56° over the bottom, well above any angle of repose of the paper (< 50° at
+    /// f = 25; our set (a) heaps reach 0.95). A taller pile is a tower (set (c) at f ≥ 6: 1.8
+    /// and 14.5, see `runs/README.md`), whose surface fit is not an angle of repose. Runs
+    /// without a final state count as heaps.
+    pub fn is_heap(&self) -> bool {
+        !(self.height_over_bottom() > 1.5)
+    }
+
     /// The avalanches that started in the steady state.
     pub fn steady_avalanches(&self) -> Vec<Avalanche> {
         let start = self.num("steady_state_start_step");
@@ -223,9 +260,10 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
         s.dedup();
         s
     };
+    // The fits and figures use heaps only; towers are listed in the runs table and a warning.
     let of_set = |set: &str| {
         runs.iter()
-            .filter(|r| r.text("set") == set)
+            .filter(|r| r.text("set") == set && r.is_heap())
             .collect::<Vec<_>>()
     };
     let mut md = String::new();
@@ -243,10 +281,11 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
     // Runs table.
     let _ = writeln!(md, "## The runs\n");
     let _ = writeln!(md, "k is the multiple-time-step interval (magnetic forces every k steps; 1 = the paper's model, and every run at f = 0, where there are no magnetic forces).\n");
-    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
+    let _ = writeln!(md, "height/L is the pile's top over the bottom's length: above 1.5 (a mean slope of 56°) it is a tower, not a heap, and is left out of the fits and figures.\n");
+    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | height/L | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
     );
     for r in &runs {
         // Runs older than the multiple-time-step mode computed the dipoles every step.
@@ -256,7 +295,7 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             .map_or("1", |v| v.as_str());
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.2}{} | {} | {} | {} | {} | {:.0} | {:.0} |",
             r.name,
             r.num("f"),
             r.text("set"),
@@ -265,6 +304,8 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             r.num("insertions"),
             r.text("steady_state_reached"),
             r.num("particles_mean"),
+            r.height_over_bottom(),
+            if r.is_heap() { "" } else { " **tower**" },
             pm(
                 r.num("angle_of_repose_deg"),
                 r.num("angle_of_repose_err_deg"),
@@ -296,6 +337,23 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             unsteady.len(),
             runs.len(),
             unsteady.join(", ")
+        );
+    }
+
+    let towers: Vec<&str> = runs
+        .iter()
+        .filter(|r| !r.is_heap())
+        .map(|r| r.name.as_str())
+        .collect();
+    if !towers.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Warning:** {} of {} runs ended as a tower (taller than 1.5 times the bottom's length), not a \
+             heap; their \"angles\" measure the tower, so they are left out of every fit and \
+             figure below: {}. Why set (c) does this at f ≥ 6: `runs/README.md`.",
+            towers.len(),
+            runs.len(),
+            towers.join(", ")
         );
     }
 
