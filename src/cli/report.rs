@@ -68,7 +68,8 @@ impl Run {
     /// and 14.5, see `runs/README.md`), whose surface fit is not an angle of repose. Runs
     /// without a final state count as heaps.
     pub fn is_heap(&self) -> bool {
-        !(self.height_over_bottom() > 1.5)
+        let h = self.height_over_bottom();
+        h.is_nan() || h <= 1.5
     }
 
     /// The avalanches that started in the steady state.
