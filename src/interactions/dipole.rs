@@ -56,19 +56,35 @@ pub fn force_on_second(dx: f64, dy: f64, s1: f64, s2: f64) -> (f64, f64) {
     pair_force_scaled(dx, dy, dx * dx + dy * dy, q1q2)
 }
 
-/// The engine's kernel: force on 2 for squared distance `r2` (m²) and product of scaled moments
-/// `q1q2` = 3(μ₀/4π)S₁S₂ (N·m⁴).
+/// Force (N) on 2 for squared distance `r2` (m²) and product of scaled moments
+/// `q1q2` = 3(μ₀/4π)S₁S₂ (N·m⁴): `(a·dx, c·dy)` with the coefficients of [`pair_coefficients`].
+#[inline(always)]
+pub fn pair_force_scaled(dx: f64, dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
+    let (a, c) = pair_coefficients(dy, r2, q1q2);
+    (a * dx, c * dy)
+}
+
+/// The engine's kernel: the force on 2 is `(a·dx, c·dy)` (N) with
+///
+/// ```text
+///   a = q1q2/r⁵ · (1 − 5·dy²/r²),      c = a + 2·q1q2/r⁵,
+/// ```
+///
+/// for squared distance `r2` = dx² + dy² (m²) and product of scaled moments `q1q2` =
+/// 3(μ₀/4π)S₁S₂ (N·m⁴). The dipole pass multiplies by dx and dy in the fused multiply-adds that
+/// accumulate the forces.
 ///
 /// 1/r comes from [`inv_sqrt`] (a single-precision guess refined in double precision; no
 /// double-precision division or square root, the slow units of a vector pipeline), then
-/// 1/r² = (1/r)² and 1/r⁵ = (1/r²)²·(1/r).
+/// 1/r² = (1/r)² and 1/r⁵ = (1/r²)²·(1/r). `1 − 5t` and `a + 2p` are fused multiply-adds
+/// (`f64::mul_add`, one rounding, the same result on every machine).
 #[inline(always)]
-pub fn pair_force_scaled(dx: f64, dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
+pub fn pair_coefficients(dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
     let inv_r = inv_sqrt(r2);
     let inv_r2 = inv_r * inv_r;
     let pre = q1q2 * inv_r2 * inv_r2 * inv_r;
-    let radial = 1.0 - 5.0 * dy * dy * inv_r2;
-    (pre * radial * dx, pre * (radial * dy + 2.0 * dy))
+    let a = pre * (-5.0f64).mul_add(dy * dy * inv_r2, 1.0);
+    (a, 2.0f64.mul_add(pre, a))
 }
 
 /// 1/√x for `x` in 1e-36 … 1e36 (m² in the engine: squared distances of about 1e-8 … 1),
@@ -76,17 +92,18 @@ pub fn pair_force_scaled(dx: f64, dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
 ///
 /// The first guess is single precision: `1/√x` of x rounded to f32, with a correctly rounded
 /// square root and division (relative error below 1.8e-7); two Newton steps
-/// y ← y·(3/2 − (x/2)·y²) then square the error each time (1.8e-7 → 5e-14 → rounding).
-/// Every operation is a correctly rounded IEEE one and there is no fused multiply-add, so the
-/// result is the same on every machine and in every vector width; the vector units do the
-/// single-precision √ and ÷ at twice the lanes of double precision, cheaper than the two
-/// Newton steps they replace.
+/// y ← y·(3/2 − (x/2)·y·y), the inner product and difference fused, then square the error each
+/// time (1.8e-7 → 5e-14 → rounding). Every operation is a correctly rounded IEEE one or a
+/// fused multiply-add (`f64::mul_add`, exactly rounded by definition), so the result is the
+/// same on every machine and in every vector width; the vector units do the single-precision
+/// √ and ÷ at twice the lanes of double precision, cheaper than the two Newton steps they
+/// replace.
 #[inline(always)]
 pub fn inv_sqrt(x: f64) -> f64 {
     let half = 0.5 * x;
     let mut y = f64::from(1.0f32 / (x as f32).sqrt());
     for _ in 0..2 {
-        y *= 1.5 - half * y * y;
+        y *= (-half * y).mul_add(y, 1.5);
     }
     y
 }

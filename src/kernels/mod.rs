@@ -3,9 +3,11 @@
 //! The library is built for the baseline target (no `target-cpu=native`); on x86-64 the
 //! pure-arithmetic part of a loop is compiled a second and third time inside
 //! `#[target_feature]` functions (AVX-512F, AVX2) and chosen once per call with
-//! `is_x86_feature_detected!`. The arithmetic is written without fused multiply-adds and uses
-//! only correctly rounded IEEE operations (+ − × ÷ √), so every path gives bit-identical
-//! results: a trajectory does not depend on which instruction set the machine has.
+//! `is_x86_feature_detected!`. The arithmetic uses only correctly rounded IEEE operations
+//! (+ − × ÷ √ and the fused multiply-add `f64::mul_add`, one rounding by definition: a vector
+//! FMA instruction in the AVX2 and AVX-512 paths, which require the FMA feature, and the C
+//! library's `fma` in the scalar path), so every path gives bit-identical results: a
+//! trajectory does not depend on which instruction set the machine has.
 
 use crate::interactions::dipole;
 use crate::neighbors::{PairGroup, StripLayout, GROUP_LANES};
@@ -117,14 +119,14 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
                     &mut *(fys.as_mut_ptr().add(c) as *mut [f64; LANES]),
                 )
             };
-            let (a, b) = pair_group(xk, yk, qk, xj, yj, qj, g, cut2);
+            let (a, c, dx, dy) = pair_group(xk, yk, qk, xj, yj, qj, g, cut2);
             // One array at a time: the two force arrays could alias as far as the compiler
             // knows, which would make an interleaved loop scalar.
-            add(fxj, &a);
-            add(fyj, &b);
+            add_product(fxj, &a, &dx);
+            add_product(fyj, &c, &dy);
             for l in 0..LANES {
-                sums[l] += a[l];
-                sums[LANES + l] += b[l];
+                sums[l] = a[l].mul_add(dx[l], sums[l]);
+                sums[LANES + l] = c[l].mul_add(dy[l], sums[LANES + l]);
             }
         }
         let (sx, sy) = trees(&sums);
@@ -134,8 +136,10 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
 }
 
 /// Forces on the partners of one group of LANES sorted positions from grain (xk, yk) with
-/// scaled moment qk: zero beyond the cutoff and outside the group's lanes lo..hi. Written as
-/// whole-array operations so that it compiles to vector instructions.
+/// scaled moment qk, as the coefficients (a, c) of [`dipole::pair_coefficients`] and the
+/// separations (dx, dy): the force on lane l is (a·dx, c·dy), zero beyond the cutoff and
+/// outside the group's lanes lo..hi. Written as whole-array operations so that it compiles to
+/// vector instructions.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pair_group(
@@ -147,27 +151,30 @@ fn pair_group(
     qj: &[f64; LANES],
     g: &PairGroup,
     cut2: f64,
-) -> ([f64; LANES], [f64; LANES]) {
+) -> Lanes4 {
     let (lo, hi) = (g.lo, g.hi);
-    let (mut a, mut b) = ([0.0; LANES], [0.0; LANES]);
+    let (mut a, mut c, mut dx, mut dy) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
-        let (dx, dy) = (xj[l] - xk, yj[l] - yk);
-        let r2 = dx * dx + dy * dy;
-        let (fa, fb) = dipole::pair_force_scaled(dx, dy, r2, qk * qj[l]);
+        (dx[l], dy[l]) = (xj[l] - xk, yj[l] - yk);
+        let r2 = dx[l].mul_add(dx[l], dy[l] * dy[l]);
+        let (fa, fc) = dipole::pair_coefficients(dy[l], r2, qk * qj[l]);
         // Lanes outside the group's lo..hi are masked out with float compares and
         // non-short-circuit `&`s (branch-free).
         let keep = (r2 < cut2) & (LANE_INDEX[l] >= lo) & (LANE_INDEX[l] < hi);
         a[l] = if keep { fa } else { 0.0 };
-        b[l] = if keep { fb } else { 0.0 };
+        c[l] = if keep { fc } else { 0.0 };
     }
-    (a, b)
+    (a, c, dx, dy)
 }
 
-/// `acc += v`, lane by lane.
+/// Four lane arrays.
+type Lanes4 = ([f64; LANES], [f64; LANES], [f64; LANES], [f64; LANES]);
+
+/// `acc += a·d`, lane by lane, with one rounding per lane (fused multiply-add).
 #[inline(always)]
-fn add(acc: &mut [f64; LANES], v: &[f64; LANES]) {
+fn add_product(acc: &mut [f64; LANES], a: &[f64; LANES], d: &[f64; LANES]) {
     for l in 0..LANES {
-        acc[l] += v[l];
+        acc[l] = a[l].mul_add(d[l], acc[l]);
     }
 }
 
@@ -208,6 +215,11 @@ impl Simd {
     fn detect() -> Simd {
         #[cfg(target_arch = "x86_64")]
         {
+            // Every vector path uses fused multiply-adds (the scalar path calls the correctly
+            // rounded `fma` of the C library: the same bits, slower).
+            if !std::arch::is_x86_feature_detected!("fma") {
+                return Simd::Scalar;
+            }
             if std::arch::is_x86_feature_detected!("avx512f") {
                 return Simd::Avx512;
             }
@@ -236,12 +248,12 @@ impl Simd {
 mod x86 {
     use super::{dipole_pass_generic, DipoleScratch, StripLayout};
 
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     pub(super) fn dipole_pass_avx2(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
         dipole_pass_generic(l, s, c)
     }
 
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     pub(super) fn dipole_pass_avx512(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
         dipole_pass_generic(l, s, c)
     }
@@ -300,7 +312,8 @@ mod tests {
         let scalar = run(Simd::Scalar);
         assert_eq!(run(Simd::detect()), scalar);
         #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
             assert_eq!(run(Simd::Avx2), scalar);
         }
         // Every pair within the cutoff, summed pair by pair (brute force over all pairs):
