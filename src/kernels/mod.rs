@@ -28,6 +28,9 @@ pub(crate) struct DipoleScratch {
     q: Vec<f64>,
     fx: Vec<f64>,
     fy: Vec<f64>,
+    /// Per sorted position: the grain's own-force partial sums, x in lanes 0..LANES and y in
+    /// LANES..2 LANES, combined by [`tree`] after the pair loop.
+    own: Vec<[f64; 2 * LANES]>,
 }
 
 /// Adds the dipole force of every pair of the layout closer than √`cut2` (m) to `fx`, `fy`
@@ -86,6 +89,8 @@ fn dipole_forces_with(
     s.fx.resize(n + LANES, 0.0);
     s.fy.clear();
     s.fy.resize(n + LANES, 0.0);
+    s.own.clear();
+    s.own.resize(n, [0.0; 2 * LANES]);
     simd.dipole_pass(layout, s, cut2);
     for (k, &i) in layout.order.iter().enumerate() {
         fx[i as usize] += s.fx[k];
@@ -100,6 +105,7 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
     let n = layout.order.len();
     let (xs, ys, qs) = (&s.x[..n + LANES], &s.y[..n + LANES], &s.q[..n + LANES]);
     let (fxs, fys) = (&mut s.fx[..n + LANES], &mut s.fy[..n + LANES]);
+    let own = &mut s.own[..n];
     let starts = &layout.group_start[..n + 1];
     for k in 0..n {
         let (xk, yk, qk) = (xs[k], ys[k], qs[k]);
@@ -129,9 +135,15 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
                 sums[LANES + l] = c[l].mul_add(dy[l], sums[LANES + l]);
             }
         }
-        let (sx, sy) = trees(&sums);
-        fxs[k] -= sx;
-        fys[k] -= sy;
+        own[k] = sums;
+    }
+    // Grain k's force is complete once the grains before it have added theirs (its partners
+    // all come after it), so subtracting its own sums after the loop gives the same bits as
+    // right after its groups, and keeps the trees' shuffles out of the pair loop.
+    for k in 0..n {
+        let (x, y) = own[k].split_at(LANES);
+        fxs[k] -= tree(x.try_into().unwrap());
+        fys[k] -= tree(y.try_into().unwrap());
     }
 }
 
@@ -190,15 +202,6 @@ fn tree(mut s: [f64; LANES]) -> f64 {
         }
     }
     s[0]
-}
-
-/// The trees of a grain's x sums (`sums[..LANES]`) and y sums (`sums[LANES..]`). Not
-/// inlined: inlined, the compiler pairs the two trees into 2-lane vectors and then keeps the
-/// pass's partial sums in that shape, with a shuffle per lane in the hot loop.
-#[inline(never)]
-fn trees(sums: &[f64; 2 * LANES]) -> (f64, f64) {
-    let (x, y) = sums.split_at(LANES);
-    (tree(x.try_into().unwrap()), tree(y.try_into().unwrap()))
 }
 
 /// The instruction set chosen for this machine.
