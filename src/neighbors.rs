@@ -260,14 +260,12 @@ pub const RANGES: usize = 1 + STRIPS_PER_REACH;
 /// Width of a [`PairGroup`]: the kernel's vector width (8 doubles, one AVX-512 register).
 pub const GROUP_LANES: usize = 8;
 
-/// Candidate partners `start + lo .. start + hi` (sorted positions, `lo < hi ≤ GROUP_LANES`,
-/// `start` a multiple of [`GROUP_LANES`]) of one grain. `lo` and `hi` are stored as floats,
-/// the form in which the kernel compares them with its lane numbers.
+/// Candidate partners `start .. start + lanes` (sorted positions, `0 < lanes ≤ GROUP_LANES`)
+/// of one grain.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PairGroup {
     pub start: u32,
-    pub lo: f64,
-    pub hi: f64,
+    pub lanes: u32,
 }
 
 /// The dipole pass's neighbour structure: the grains sorted into horizontal strips of height
@@ -292,10 +290,12 @@ pub struct StripLayout {
     /// Partners of sorted position k: `ranges[k * RANGES + r]` = [lo, hi) for r < RANGES,
     /// all above k.
     pub ranges: Vec<[u32; 2]>,
-    /// The ranges cut into groups of [`GROUP_LANES`] sorted positions aligned to multiples
-    /// of `GROUP_LANES`, in the order of k and of its ranges. Aligned, the vector stores of
-    /// one grain's forces and the next grain's loads of the same partners hit the same
-    /// addresses and the CPU forwards them (unaligned groups measured 1.4 times slower).
+    /// The ranges cut into groups of [`GROUP_LANES`] sorted positions from each range's
+    /// start (the last group of a range partly used), in the order of k and of its ranges.
+    /// (Groups aligned to multiples of `GROUP_LANES`, so that one grain's vector stores and
+    /// the next grain's loads of the same partners hit the same addresses, measured 12 %
+    /// slower over the whole step than these: their front padding costs more lanes than the
+    /// store-to-load forwarding saves.)
     pub groups: Vec<PairGroup>,
     /// The groups of sorted position k are `group_start[k]..group_start[k + 1]`.
     pub group_start: Vec<u32>,
@@ -425,14 +425,11 @@ impl StripLayout {
         }
         for (k, r) in self.ranges.iter().enumerate() {
             let (lo, hi) = (r[0] as usize, r[1] as usize);
-            let mut start = lo / GROUP_LANES * GROUP_LANES;
-            while start < hi {
+            for start in (lo..hi).step_by(GROUP_LANES) {
                 self.groups.push(PairGroup {
                     start: start as u32,
-                    lo: lo.saturating_sub(start) as f64,
-                    hi: (hi - start).min(GROUP_LANES) as f64,
+                    lanes: (hi - start).min(GROUP_LANES) as u32,
                 });
-                start += GROUP_LANES;
             }
             if k % RANGES == RANGES - 1 {
                 self.group_start.push(self.groups.len() as u32);
@@ -635,9 +632,9 @@ mod tests {
             }
         }
         assert!(seen.values().all(|&c| c == 1));
-        let groups: f64 = layout.groups.iter().map(|g| g.hi - g.lo).sum();
+        let groups: u64 = layout.groups.iter().map(|g| g.lanes as u64).sum();
         assert_eq!(
-            groups as u64,
+            groups,
             layout.candidates(),
             "groups cover the ranges"
         );

@@ -10,14 +10,12 @@
 //! trajectory does not depend on which instruction set the machine has.
 
 use crate::interactions::dipole;
-use crate::neighbors::{PairGroup, StripLayout, GROUP_LANES};
+use crate::neighbors::{StripLayout, GROUP_LANES};
 
 /// Vector width of the kernel's loops, and number of partial sums of a grain's own force.
 const LANES: usize = GROUP_LANES;
-// `LANE_INDEX` and `tree` are written out for 8 lanes.
+// `tree` is written out for 8 lanes.
 const _: () = assert!(LANES == 8);
-/// 0, 1, …, LANES − 1 as floats (for the mask of a group's lanes lo..hi).
-const LANE_INDEX: [f64; LANES] = [0.0, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0];
 
 /// The dipole pass's per-step copies of the grains in the layout's sorted order, padded by
 /// one lane group so that whole vectors can be loaded past a range's end.
@@ -34,15 +32,15 @@ pub(crate) struct DipoleScratch {
 }
 
 /// Adds the dipole force of every pair of the layout closer than √`cut2` (m) to `fx`, `fy`
-/// (N): Eq. (1) via [`dipole::pair_force_scaled`], with `q` the scaled moments.
+/// (N): Eq. (1) via [`dipole::pair_coefficients`], with `q` the scaled moments.
 ///
 /// The grains are copied into the layout's sorted order; for each grain k, its groups (its
-/// ranges of partners cut into 8 sorted positions aligned to multiples of 8) are evaluated in
-/// order (lanes outside a group's lo..hi, or beyond the cutoff, give exactly zero), each
-/// partner's force is added to it with vector loads and stores, and k loses the sum of its
-/// pairs: 8 positional partial sums (group lane l to sum l) over its groups in order,
-/// combined in a fixed tree. Every sum's order is fixed by the layout alone, so every instruction set gives
-/// the same bits.
+/// ranges of partners cut into runs of 8 sorted positions) are evaluated in order (a group's
+/// unused lanes, and lanes beyond the cutoff, give exactly zero), each partner's force is
+/// added to it with vector loads and stores, and k loses the sum of its pairs: 8 positional
+/// partial sums (group lane l to sum l) over its groups in order, combined in a fixed tree.
+/// Every sum's order is fixed by the layout alone, so every instruction set gives the same
+/// bits.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn dipole_forces(
     layout: &StripLayout,
@@ -103,6 +101,10 @@ fn dipole_forces_with(
 #[inline(always)]
 fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
     let n = layout.order.len();
+    // Per-lane squared cutoffs of a group using `lanes` lanes: −∞ for the unused ones.
+    let cut2_by_lanes: [[f64; LANES]; LANES + 1] = std::array::from_fn(|lanes| {
+        std::array::from_fn(|l| if l < lanes { cut2 } else { f64::NEG_INFINITY })
+    });
     let (xs, ys, qs) = (&s.x[..n + LANES], &s.y[..n + LANES], &s.q[..n + LANES]);
     let (fxs, fys) = (&mut s.fx[..n + LANES], &mut s.fy[..n + LANES]);
     let own = &mut s.own[..n];
@@ -125,7 +127,8 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
                     &mut *(fys.as_mut_ptr().add(c) as *mut [f64; LANES]),
                 )
             };
-            let (a, c, dx, dy) = pair_group(xk, yk, qk, xj, yj, qj, g, cut2);
+            let (a, c, dx, dy) =
+                pair_group(xk, yk, qk, xj, yj, qj, &cut2_by_lanes[g.lanes as usize]);
             // One array at a time: the two force arrays could alias as far as the compiler
             // knows, which would make an interleaved loop scalar.
             add_product(fxj, &a, &dx);
@@ -149,10 +152,9 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
 
 /// Forces on the partners of one group of LANES sorted positions from grain (xk, yk) with
 /// scaled moment qk, as the coefficients (a, c) of [`dipole::pair_coefficients`] and the
-/// separations (dx, dy): the force on lane l is (a·dx, c·dy), zero beyond the cutoff and
-/// outside the group's lanes lo..hi. Written as whole-array operations so that it compiles to
-/// vector instructions.
-#[allow(clippy::too_many_arguments)]
+/// separations (dx, dy): the force on lane l is (a·dx, c·dy), zero beyond the per-lane
+/// cutoff √`cut2[l]` (m; −∞ for the group's unused lanes). Written as whole-array operations
+/// so that it compiles to vector instructions.
 #[inline(always)]
 fn pair_group(
     xk: f64,
@@ -161,18 +163,17 @@ fn pair_group(
     xj: &[f64; LANES],
     yj: &[f64; LANES],
     qj: &[f64; LANES],
-    g: &PairGroup,
-    cut2: f64,
+    cut2: &[f64; LANES],
 ) -> Lanes4 {
-    let (lo, hi) = (g.lo, g.hi);
     let (mut a, mut c, mut dx, mut dy) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
         (dx[l], dy[l]) = (xj[l] - xk, yj[l] - yk);
         let r2 = dx[l].mul_add(dx[l], dy[l] * dy[l]);
         let (fa, fc) = dipole::pair_coefficients(dy[l], r2, qk * qj[l]);
-        // Lanes outside the group's lo..hi are masked out with float compares and
-        // non-short-circuit `&`s (branch-free).
-        let keep = (r2 < cut2) & (LANE_INDEX[l] >= lo) & (LANE_INDEX[l] < hi);
+        // Unused lanes have a cutoff of −∞. The second compare, always true for a distance,
+        // keeps the compiler from moving the force under a branch lane by lane (with one
+        // compare it does, and the loop runs 5 times slower).
+        let keep = (r2 < cut2[l]) & (r2 >= 0.0);
         a[l] = if keep { fa } else { 0.0 };
         c[l] = if keep { fc } else { 0.0 };
     }
