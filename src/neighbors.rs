@@ -633,11 +633,7 @@ mod tests {
         }
         assert!(seen.values().all(|&c| c == 1));
         let groups: u64 = layout.groups.iter().map(|g| g.lanes as u64).sum();
-        assert_eq!(
-            groups,
-            layout.candidates(),
-            "groups cover the ranges"
-        );
+        assert_eq!(groups, layout.candidates(), "groups cover the ranges");
     }
 
     #[test]

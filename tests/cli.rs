@@ -250,7 +250,8 @@ fn run_writes_a_summary_and_its_data() {
     );
 
     // `report` tells a heap from a tower: the same run, once as it is and once with one grain
-    // placed 2 bottom lengths (20 D̄) up, which makes it taller than 1.5 bottom lengths.
+    // placed 2 bottom lengths (20 D̄) up at the wall, so that the 41 grains fill about 0.3 of
+    // the triangle under the line from that top to the bottom's end (a heap fills ≈ 1).
     let sweep = tmp("report-sweep");
     for name in ["heap_run", "tower_run"] {
         let to = sweep.join(name);

@@ -34,9 +34,10 @@ impl Run {
             .unwrap_or_default()
     }
 
-    /// Height of the pile's top (highest grain's top, m) over the length of the bottom (m),
-    /// from `final.txt` and `config.txt`; NaN when either is missing.
-    pub fn height_over_bottom(&self) -> f64 {
+    /// The final state's shape: (height of the highest grain's top over the bottom's length,
+    /// the grains' area over the triangle ½·L·H under the line from the top at the wall to the
+    /// bottom's end). NaN when `final.txt` or `config.txt` is missing.
+    pub fn shape(&self) -> (f64, f64) {
         let config = std::fs::read_to_string(self.dir.join("config.txt")).unwrap_or_default();
         let value = |name: &str| -> f64 {
             config
@@ -48,28 +49,27 @@ impl Run {
         let mean_diameter = 0.5 * (value("diameter_min") + value("diameter_max"));
         let bottom = value("bottom_length_diameters") * mean_diameter;
         let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
-            return f64::NAN;
+            return (f64::NAN, f64::NAN);
         };
-        let top = text
-            .lines()
-            .filter(|l| !l.starts_with('#'))
-            .filter_map(|l| {
-                let mut c = l.split_whitespace().map(|t| t.parse::<f64>().ok());
-                let (_, y, r) = (c.next()??, c.next()??, c.next()??);
-                Some(y + r)
-            })
-            .fold(f64::NAN, f64::max);
-        top / bottom
+        let (mut top, mut area) = (f64::NAN, 0.0);
+        for line in text.lines().filter(|l| !l.starts_with('#')) {
+            let mut c = line.split_whitespace().map(|t| t.parse::<f64>().ok());
+            if let (Some(Some(_)), Some(Some(y)), Some(Some(r))) = (c.next(), c.next(), c.next()) {
+                top = top.max(y + r);
+                area += std::f64::consts::PI * r * r;
+            }
+        }
+        (top / bottom, area / (0.5 * bottom * top))
     }
 
-    /// Whether the final state is a heap: no taller than 1.5 times its bottom is long, a mean
-    /// slope of 56° over the bottom, well above any angle of repose of the paper (< 50° at
-    /// f = 25; our set (a) heaps reach 0.95). A taller pile is a tower (set (c) at f ≥ 6: 1.8
-    /// and 14.5, see `runs/README.md`), whose surface fit is not an angle of repose. Runs
-    /// without a final state count as heaps.
+    /// Whether the final state is a heap: its grains fill at least half of the triangle under
+    /// the line from its top at the wall to the bottom's end. Heaps, steep or not, fill it
+    /// (0.86–1.04 in our runs: the packing fraction, plus the grains above the line); a tower
+    /// standing at the wall (set (c) at f = 12: 0.12, see `runs/README.md`) does not, and its
+    /// surface fit is not an angle of repose. Runs without a final state count as heaps.
     pub fn is_heap(&self) -> bool {
-        let h = self.height_over_bottom();
-        h.is_nan() || h <= 1.5
+        let fill = self.shape().1;
+        fill.is_nan() || fill >= 0.5
     }
 
     /// The avalanches that started in the steady state.
@@ -282,8 +282,8 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
     // Runs table.
     let _ = writeln!(md, "## The runs\n");
     let _ = writeln!(md, "k is the multiple-time-step interval (magnetic forces every k steps; 1 = the paper's model, and every run at f = 0, where there are no magnetic forces).\n");
-    let _ = writeln!(md, "height/L is the pile's top over the bottom's length: above 1.5 (a mean slope of 56°) it is a tower, not a heap, and is left out of the fits and figures.\n");
-    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | height/L | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
+    let _ = writeln!(md, "H/L is the final pile's top over the bottom's length; fill is its grains' area over the triangle ½·L·H. A heap fills that triangle (fill ≈ 1); a pile with fill below 0.5 is a tower standing at the wall, not a heap, and is left out of the fits and figures.\n");
+    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | H/L, fill | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
     let _ = writeln!(
         md,
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
@@ -296,7 +296,7 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             .map_or("1", |v| v.as_str());
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.2}{} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.2}, {:.2}{} | {} | {} | {} | {} | {:.0} | {:.0} |",
             r.name,
             r.num("f"),
             r.text("set"),
@@ -305,7 +305,8 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             r.num("insertions"),
             r.text("steady_state_reached"),
             r.num("particles_mean"),
-            r.height_over_bottom(),
+            r.shape().0,
+            r.shape().1,
             if r.is_heap() { "" } else { " **tower**" },
             pm(
                 r.num("angle_of_repose_deg"),
@@ -349,9 +350,9 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
     if !towers.is_empty() {
         let _ = writeln!(
             md,
-            "\n**Warning:** {} of {} runs ended as a tower (taller than 1.5 times the bottom's length), not a \
+            "\n**Warning:** {} of {} runs ended as a tower (fill below 0.5), not a \
              heap; their \"angles\" measure the tower, so they are left out of every fit and \
-             figure below: {}. Why set (c) does this at f ≥ 6: `runs/README.md`.",
+             figure below: {}. Why set (c) does this at high f: `runs/README.md`.",
             towers.len(),
             runs.len(),
             towers.join(", ")
