@@ -398,3 +398,46 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
         files_without_timing(&killed)
     );
 }
+
+/// The same run on every instruction set of this machine (`MAGPILE_SIMD` narrows the choice):
+/// bit-identical final states, so a trajectory does not depend on the machine's vector width.
+/// f = 6, 60 insertions on a 20 D̄ bottom: every step runs the dipole kernel (the scalar path, with the C
+/// library's fma, takes a few seconds).
+#[test]
+fn every_instruction_set_gives_the_same_trajectory() {
+    let mut finals = Vec::new();
+    for simd in ["default", "avx2", "scalar"] {
+        let dir = tmp(&format!("simd-{simd}"));
+        let mut cmd = magpile();
+        if simd != "default" {
+            cmd.env("MAGPILE_SIMD", simd);
+        }
+        let out = cmd
+            .args([
+                "run",
+                "--f",
+                "6",
+                "--insertions",
+                "60",
+                "--seed",
+                "3",
+                "--quiet",
+            ])
+            .args(["--param", "bottom_length_diameters=20", "--out"])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        finals.push(std::fs::read_to_string(dir.join("final.txt")).unwrap());
+    }
+    assert!(finals[0].lines().count() > 20);
+    assert_eq!(finals[0], finals[1], "AVX2 differs from the default path");
+    assert_eq!(
+        finals[0], finals[2],
+        "the scalar path differs from the default path"
+    );
+}

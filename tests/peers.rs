@@ -111,7 +111,7 @@ fn pile_matches_lammps_statistically() {
             format!("-f{f}")
         };
         let prefix = dir.join(format!("pile_{set}{fsuffix}_magpile"));
-        let args = ["3", prefix.to_str().unwrap(), set, f];
+        let args = ["6", prefix.to_str().unwrap(), set, f];
         let out = match std::panic::catch_unwind(|| build_and_run_with("peer_pile", &args)) {
             Ok(out) if out.contains("peer_pile: all checks passed") => out,
             _ => {
@@ -122,7 +122,7 @@ fn pile_matches_lammps_statistically() {
         if out.contains("compared nothing") {
             continue;
         }
-        let angles: Vec<String> = (1..=3)
+        let angles: Vec<String> = (1..=6)
             .map(|s| {
                 let disks = read_disks(&dir.join(format!("pile_{set}{fsuffix}_magpile_{s}.txt")));
                 format!("{:.2}", angle_of_repose(&disks))

@@ -216,7 +216,23 @@ enum Simd {
 }
 
 impl Simd {
+    /// The widest instruction set of this CPU, or a narrower one named by the environment
+    /// variable `MAGPILE_SIMD` (`scalar`, `avx2`; for timing the paths of other machines, and
+    /// for checking that they give the same bits). Read once per process.
     fn detect() -> Simd {
+        static CHOSEN: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
+        *CHOSEN.get_or_init(|| {
+            let widest = Simd::widest();
+            match std::env::var("MAGPILE_SIMD").as_deref() {
+                Ok("scalar") => Simd::Scalar,
+                #[cfg(target_arch = "x86_64")]
+                Ok("avx2") if !matches!(widest, Simd::Scalar) => Simd::Avx2,
+                _ => widest,
+            }
+        })
+    }
+
+    fn widest() -> Simd {
         #[cfg(target_arch = "x86_64")]
         {
             // Every vector path uses fused multiply-adds (the scalar path calls the correctly
