@@ -137,7 +137,8 @@ int main(int argc, char **argv) {
          * damping's dependence on the contact radius, LAMMPS's single damping eta for all grain
          * sizes, and the random streams. The LAMMPS value must lie within 3 sd of magpile's
          * mean (times sqrt(1 + 1/seeds) for the mean's own error), with a floor of 3 grains for
-         * quantities that hardly scatter. With 3 seeds the sd itself is uncertain by ~50 %, so
+         * quantities that hardly scatter. The sd of n seeds is itself uncertain by about
+         * 1/sqrt(2(n - 1)): ~50 % with 3 seeds, ~32 % with the 6 that tests/peers.rs uses, so
          * this catches gross disagreements only; docs/peers.md reads the numbers. */
         double tol = 3.0 * sd * sqrt(1.0 + 1.0 / seeds);
         if (tol < 3.0) tol = 3.0;
@@ -153,8 +154,19 @@ int main(int argc, char **argv) {
                 if (have[w] && lq[w][3] < 0) comparable = 0;
             if (!comparable) printf("%-31s   (not compared: some run had no outflow)\n", "");
         }
-        for (int w = 0; w < 2; w++)
-            if (have[w] && comparable) CHECK(fabs(lq[w][q] - m) <= tol);
+        /* The run matched at rest (w = 0) models the pile's resting contacts as magpile does:
+         * two-sided. The run matched at impact (w = 1) has 8 times less slip damping at rest,
+         * a known model deviation that makes a weaker pile (docs/peers.md, benchmark 4): it is
+         * checked one-sided, not stronger than magpile's by more than the tolerance (grains
+         * in the system and the first outflow not later/higher, the outflow total not lower;
+         * the random base, two-sided). */
+        static const int WEAKER[NQ] = {-1, 0, +1, -1};
+        if (have[0] && comparable) CHECK(fabs(lq[0][q] - m) <= tol);
+        if (have[1] && comparable) {
+            if (WEAKER[q] < 0) CHECK(lq[1][q] - m <= tol);
+            if (WEAKER[q] > 0) CHECK(m - lq[1][q] <= tol);
+            if (WEAKER[q] == 0) CHECK(fabs(lq[1][q] - m) <= tol);
+        }
     }
     return check_done("peer_pile");
 }
