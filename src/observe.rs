@@ -169,7 +169,7 @@ impl PileObserver {
             let next = (world.step_count() / interval + 1) * interval;
             world.step(next.min(end) - world.step_count())?;
             self.drain_outflow(world)?;
-            if world.step_count() % interval == 0 {
+            if world.step_count().is_multiple_of(interval) {
                 self.sample(world)?;
             }
         }

@@ -90,22 +90,25 @@ pub fn pair_coefficients(dy: f64, r2: f64, q1q2: f64) -> (f64, f64) {
 /// 1/√x for `x` in 1e-36 … 1e36 (m² in the engine: squared distances of about 1e-8 … 1),
 /// to about one unit in the last place (relative error below 4.5e-16).
 ///
-/// The first guess is single precision: `1/√x` of x rounded to f32, with a correctly rounded
-/// square root and division (relative error below 1.8e-7); two Newton steps
-/// y ← y·(3/2 − (x/2)·y·y), the inner product and difference fused, then square the error each
-/// time (1.8e-7 → 5e-14 → rounding). Every operation is a correctly rounded IEEE one or a
-/// fused multiply-add (`f64::mul_add`, exactly rounded by definition), so the result is the
-/// same on every machine and in every vector width; the vector units do the single-precision
-/// √ and ÷ at twice the lanes of double precision, cheaper than the two Newton steps they
-/// replace.
+/// The first guess y₀ is single precision: `1/√x` of x rounded to f32, with a correctly
+/// rounded square root and division (relative error below 1.8e-7). One third-order
+/// (Householder) step then refines it: with the residual e = 1 − x·y₀² (one fused
+/// multiply-add, so e is exact to ~1e-16 absolute),
+///
+/// ```text
+///   1/√x = y₀·(1 − e)^{−1/2} = y₀·(1 + e/2 + 3e²/8 + 5e³/16 + …)  ≈  y₀·(1 + e·(1/2 + 3e/8)),
+/// ```
+///
+/// whose truncation error, (5/16)·e³ ≈ 2e-21, is far below the rounding: five operations
+/// instead of the two Newton steps' seven for the same full double precision. Every operation
+/// is a correctly rounded IEEE one or a fused multiply-add (`f64::mul_add`, exactly rounded by
+/// definition), so the result is the same on every machine and in every vector width; the
+/// vector units do the single-precision √ and ÷ at twice the lanes of double precision.
 #[inline(always)]
 pub fn inv_sqrt(x: f64) -> f64 {
-    let half = 0.5 * x;
-    let mut y = f64::from(1.0f32 / (x as f32).sqrt());
-    for _ in 0..2 {
-        y *= (-half * y).mul_add(y, 1.5);
-    }
-    y
+    let y0 = f64::from(1.0f32 / (x as f32).sqrt());
+    let e = (-x * y0).mul_add(y0, 1.0);
+    y0 * e.mul_add(e.mul_add(0.375, 0.5), 1.0)
 }
 
 /// Pair energy (J) `(μ₀/4π)·S₁S₂·(1 − 3c²)/r³` of two vertical dipoles at separation (dx, dy).

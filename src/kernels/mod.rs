@@ -1,12 +1,13 @@
 //! Hot loops of the step, vectorised where it pays, with run-time CPU feature detection.
 //!
-//! The library is built for the baseline target (no `target-cpu=native`); on x86-64 the
-//! pure-arithmetic part of a loop is compiled a second and third time inside
-//! `#[target_feature]` functions (AVX-512F, AVX2) and chosen once per call with
-//! `is_x86_feature_detected!`. The arithmetic uses only correctly rounded IEEE operations
-//! (+ − × ÷ √ and the fused multiply-add `f64::mul_add`, one rounding by definition: a vector
-//! FMA instruction in the AVX2 and AVX-512 paths, which require the FMA feature, and the C
-//! library's `fma` in the scalar path), so every path gives bit-identical results: a
+//! The library is built for the baseline target (no `target-cpu=native`). The dipole pass
+//! exists as portable code ([`dipole_pass_generic`], the scalar path and the reference) and,
+//! on x86-64, as AVX-512F and AVX2 intrinsics (`x86.rs`), chosen once per process with
+//! `is_x86_feature_detected!` (or narrowed by `MAGPILE_SIMD`). The arithmetic uses only
+//! correctly rounded IEEE operations (+ − × ÷ √ and the fused multiply-add `f64::mul_add`, one
+//! rounding by definition: a vector FMA instruction in the AVX2 and AVX-512 paths, which
+//! require the FMA feature, and the C library's `fma` in the scalar path), the same ones in the
+//! same order in every lane of every path, so every path gives bit-identical results: a
 //! trajectory does not depend on which instruction set the machine has.
 
 use crate::interactions::dipole;
@@ -71,7 +72,10 @@ fn dipole_forces_with(
     assert!(x.len() == n && y.len() == n && q.len() == n && fx.len() == n && fy.len() == n);
     // Every group's LANES positions lie within the padded scratch (which makes the unchecked
     // loads of the pass sound), and every grain has its groups.
-    assert!(layout.groups.iter().all(|g| (g.start as usize) < n));
+    assert!(layout
+        .groups
+        .iter()
+        .all(|g| (g.start as usize) < n && g.lanes as usize <= LANES));
     assert!(layout.group_start.len() == n + 1);
     assert!(layout.group_start.last() == Some(&(layout.groups.len() as u32)));
     // Padding: far beyond any cutoff, with no moment (and masked out by index anyway).
@@ -140,9 +144,15 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
         }
         own[k] = sums;
     }
-    // Grain k's force is complete once the grains before it have added theirs (its partners
-    // all come after it), so subtracting its own sums after the loop gives the same bits as
-    // right after its groups, and keeps the trees' shuffles out of the pair loop.
+    subtract_own_sums(s, n);
+}
+
+/// Subtracts every grain's own-force sums (`s.own`, combined by [`tree`]) from its force.
+/// Grain k's force is complete once the grains before it have added theirs (its partners all
+/// come after it), so subtracting its own sums after the pair loop gives the same bits as
+/// right after its groups, and keeps the trees' shuffles out of that loop.
+fn subtract_own_sums(s: &mut DipoleScratch, n: usize) {
+    let (fxs, fys, own) = (&mut s.fx[..n], &mut s.fy[..n], &s.own[..n]);
     for k in 0..n {
         let (x, y) = own[k].split_at(LANES);
         fxs[k] -= tree(x.try_into().unwrap());
@@ -170,10 +180,8 @@ fn pair_group(
         (dx[l], dy[l]) = (xj[l] - xk, yj[l] - yk);
         let r2 = dx[l].mul_add(dx[l], dy[l] * dy[l]);
         let (fa, fc) = dipole::pair_coefficients(dy[l], r2, qk * qj[l]);
-        // Unused lanes have a cutoff of −∞. The second compare, always true for a distance,
-        // keeps the compiler from moving the force under a branch lane by lane (with one
-        // compare it does, and the loop runs 5 times slower).
-        let keep = (r2 < cut2[l]) & (r2 >= 0.0);
+        // Unused lanes have a cutoff of −∞.
+        let keep = r2 < cut2[l];
         a[l] = if keep { fa } else { 0.0 };
         c[l] = if keep { fc } else { 0.0 };
     }
@@ -265,19 +273,7 @@ impl Simd {
 }
 
 #[cfg(target_arch = "x86_64")]
-mod x86 {
-    use super::{dipole_pass_generic, DipoleScratch, StripLayout};
-
-    #[target_feature(enable = "avx2,fma")]
-    pub(super) fn dipole_pass_avx2(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
-        dipole_pass_generic(l, s, c)
-    }
-
-    #[target_feature(enable = "avx512f,fma")]
-    pub(super) fn dipole_pass_avx512(l: &StripLayout, s: &mut DipoleScratch, c: f64) {
-        dipole_pass_generic(l, s, c)
-    }
-}
+mod x86;
 
 #[cfg(test)]
 mod tests {

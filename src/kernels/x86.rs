@@ -1,0 +1,173 @@
+//! The dipole pass written with AVX-512 and AVX2 intrinsics.
+//!
+//! Every lane does exactly the operations of the portable pass
+//! ([`super::dipole_pass_generic`], with [`crate::interactions::dipole::pair_coefficients`]
+//! and [`crate::interactions::dipole::inv_sqrt`]), in the same order and with the same
+//! roundings (a fused multiply-add where the portable code calls `f64::mul_add`), so the three
+//! paths give the same bits. They are written out instead of left to the compiler's
+//! vectoriser, which loses the loop to scalar code after small changes (see
+//! `benches/README.md`).
+
+use std::arch::x86_64::*;
+
+use super::{DipoleScratch, StripLayout, LANES};
+
+/// The checked scratch slices of one pass: (x, y, q, fx, fy) of length n + LANES, and the own
+/// sums of length n.
+macro_rules! scratch {
+    ($layout:expr, $s:expr) => {{
+        let n = $layout.order.len();
+        assert!($s.x.len() >= n + LANES && $s.y.len() >= n + LANES && $s.q.len() >= n + LANES);
+        assert!($s.fx.len() >= n + LANES && $s.fy.len() >= n + LANES && $s.own.len() >= n);
+        assert!($layout.group_start.len() == n + 1);
+        n
+    }};
+}
+
+/// The pass with AVX-512F: one group of 8 lanes per 512-bit register.
+///
+/// # Safety
+/// The CPU must have AVX-512F and FMA; every group of `layout` must lie within the scratch
+/// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
+#[target_feature(enable = "avx512f,fma")]
+pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
+    let n = scratch!(layout, s);
+    let (xs, ys, qs) = (s.x.as_ptr(), s.y.as_ptr(), s.q.as_ptr());
+    let (fxs, fys) = (s.fx.as_mut_ptr(), s.fy.as_mut_ptr());
+    let (one, half_c, three_eighths, minus_five, two) = (
+        _mm512_set1_pd(1.0),
+        _mm512_set1_pd(0.5),
+        _mm512_set1_pd(0.375),
+        _mm512_set1_pd(-5.0),
+        _mm512_set1_pd(2.0),
+    );
+    let ones_f32 = _mm256_set1_ps(1.0);
+    let cut2v = _mm512_set1_pd(cut2);
+    for k in 0..n {
+        let (xk, yk, qk) = (
+            _mm512_set1_pd(*xs.add(k)),
+            _mm512_set1_pd(*ys.add(k)),
+            _mm512_set1_pd(*qs.add(k)),
+        );
+        let (mut sx, mut sy) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+        let groups = layout.group_start[k] as usize..layout.group_start[k + 1] as usize;
+        for g in &layout.groups[groups] {
+            let c = g.start as usize;
+            // The used lanes 0..lanes (lanes ≤ 8).
+            let used: __mmask8 = ((1u32 << g.lanes) - 1) as __mmask8;
+            let dx = _mm512_sub_pd(_mm512_loadu_pd(xs.add(c)), xk);
+            let dy = _mm512_sub_pd(_mm512_loadu_pd(ys.add(c)), yk);
+            let dy2 = _mm512_mul_pd(dy, dy);
+            let r2 = _mm512_fmadd_pd(dx, dx, dy2);
+            let keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(used, r2, cut2v);
+            // inv_sqrt: single-precision guess, one third-order step.
+            let guess = _mm256_div_ps(ones_f32, _mm256_sqrt_ps(_mm512_cvtpd_ps(r2)));
+            let y0 = _mm512_cvtps_pd(guess);
+            let e = _mm512_fnmadd_pd(_mm512_mul_pd(r2, y0), y0, one);
+            let p = _mm512_fmadd_pd(e, _mm512_fmadd_pd(e, three_eighths, half_c), one);
+            let inv_r = _mm512_mul_pd(y0, p);
+            // pair_coefficients.
+            let inv_r2 = _mm512_mul_pd(inv_r, inv_r);
+            let qq = _mm512_mul_pd(qk, _mm512_loadu_pd(qs.add(c)));
+            let pre = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(qq, inv_r2), inv_r2), inv_r);
+            let radial = _mm512_fmadd_pd(minus_five, _mm512_mul_pd(dy2, inv_r2), one);
+            let a = _mm512_maskz_mul_pd(keep, pre, radial);
+            let cy = _mm512_maskz_fmadd_pd(keep, two, pre, a);
+            let fx = _mm512_fmadd_pd(a, dx, _mm512_loadu_pd(fxs.add(c)));
+            _mm512_storeu_pd(fxs.add(c), fx);
+            let fy = _mm512_fmadd_pd(cy, dy, _mm512_loadu_pd(fys.add(c)));
+            _mm512_storeu_pd(fys.add(c), fy);
+            sx = _mm512_fmadd_pd(a, dx, sx);
+            sy = _mm512_fmadd_pd(cy, dy, sy);
+        }
+        let own = s.own.as_mut_ptr().add(k) as *mut f64;
+        _mm512_storeu_pd(own, sx);
+        _mm512_storeu_pd(own.add(LANES), sy);
+    }
+    super::subtract_own_sums(s, n);
+}
+
+/// The pass with AVX2: one group of 8 lanes in two 256-bit registers (lanes 0–3, 4–7).
+///
+/// # Safety
+/// The CPU must have AVX2 and FMA; every group of `layout` must lie within the scratch
+/// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
+    let n = scratch!(layout, s);
+    let (xs, ys, qs) = (s.x.as_ptr(), s.y.as_ptr(), s.q.as_ptr());
+    let (fxs, fys) = (s.fx.as_mut_ptr(), s.fy.as_mut_ptr());
+    let (one, half_c, three_eighths, minus_five, two) = (
+        _mm256_set1_pd(1.0),
+        _mm256_set1_pd(0.5),
+        _mm256_set1_pd(0.375),
+        _mm256_set1_pd(-5.0),
+        _mm256_set1_pd(2.0),
+    );
+    let ones_f32 = _mm256_set1_ps(1.0);
+    let cut2v = _mm256_set1_pd(cut2);
+    let lane_index = [
+        _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
+        _mm256_setr_pd(4.0, 5.0, 6.0, 7.0),
+    ];
+    for k in 0..n {
+        let (xk, yk, qk) = (
+            _mm256_set1_pd(*xs.add(k)),
+            _mm256_set1_pd(*ys.add(k)),
+            _mm256_set1_pd(*qs.add(k)),
+        );
+        let mut sums = [_mm256_setzero_pd(); 4];
+        let groups = layout.group_start[k] as usize..layout.group_start[k + 1] as usize;
+        for g in &layout.groups[groups] {
+            let c = g.start as usize;
+            let lanes = _mm256_set1_pd(g.lanes as f64);
+            let mut dx = [_mm256_setzero_pd(); 2];
+            let mut dy = [_mm256_setzero_pd(); 2];
+            let mut dy2 = [_mm256_setzero_pd(); 2];
+            let mut r2 = [_mm256_setzero_pd(); 2];
+            let mut keep = [_mm256_setzero_pd(); 2];
+            for h in 0..2 {
+                let o = c + 4 * h;
+                dx[h] = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
+                dy[h] = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
+                dy2[h] = _mm256_mul_pd(dy[h], dy[h]);
+                r2[h] = _mm256_fmadd_pd(dx[h], dx[h], dy2[h]);
+                keep[h] = _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(r2[h], cut2v),
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(lane_index[h], lanes),
+                );
+            }
+            // inv_sqrt's single-precision guess for all 8 lanes in one register.
+            let r2_f32 = _mm256_set_m128(_mm256_cvtpd_ps(r2[1]), _mm256_cvtpd_ps(r2[0]));
+            let guess = _mm256_div_ps(ones_f32, _mm256_sqrt_ps(r2_f32));
+            let y0 = [
+                _mm256_cvtps_pd(_mm256_castps256_ps128(guess)),
+                _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(guess)),
+            ];
+            for h in 0..2 {
+                let o = c + 4 * h;
+                let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2[h], y0[h]), y0[h], one);
+                let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
+                let inv_r = _mm256_mul_pd(y0[h], p);
+                let inv_r2 = _mm256_mul_pd(inv_r, inv_r);
+                let qq = _mm256_mul_pd(qk, _mm256_loadu_pd(qs.add(o)));
+                let pre = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(qq, inv_r2), inv_r2), inv_r);
+                let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2[h], inv_r2), one);
+                // Masked lanes: +0 (all bits clear), as the portable pass's 0.0.
+                let a = _mm256_and_pd(_mm256_mul_pd(pre, radial), keep[h]);
+                let cy = _mm256_and_pd(_mm256_fmadd_pd(two, pre, a), keep[h]);
+                let fx = _mm256_fmadd_pd(a, dx[h], _mm256_loadu_pd(fxs.add(o)));
+                _mm256_storeu_pd(fxs.add(o), fx);
+                let fy = _mm256_fmadd_pd(cy, dy[h], _mm256_loadu_pd(fys.add(o)));
+                _mm256_storeu_pd(fys.add(o), fy);
+                sums[h] = _mm256_fmadd_pd(a, dx[h], sums[h]);
+                sums[2 + h] = _mm256_fmadd_pd(cy, dy[h], sums[2 + h]);
+            }
+        }
+        let own = s.own.as_mut_ptr().add(k) as *mut f64;
+        for (i, v) in sums.iter().enumerate() {
+            _mm256_storeu_pd(own.add(4 * i), *v);
+        }
+    }
+    super::subtract_own_sums(s, n);
+}
