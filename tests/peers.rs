@@ -91,11 +91,12 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4), sets (a) and (b) at f = 0 and set (a) at f = 6 (LAMMPS with its
-/// dipole torque removed): several minutes each, so not run by default:
-/// `cargo test --release --test peers -- --ignored`. Besides the C program's checks, the angle
-/// of repose of the final snapshots (magpile's seeds and the LAMMPS runs) is measured with
-/// magpile's own analysis and printed.
+/// The pile (benchmark 4), sets (a) and (b) at f = 0 (LAMMPS; set a also YADE and LIGGGHTS)
+/// and set (a) at f = 6 (LAMMPS with its dipole torque removed): several minutes each, so not
+/// run by default: `cargo test --release --test peers -- --ignored`. Besides the C program's
+/// checks, the angle of repose of the final snapshots (magpile's seeds and the peers' runs) is
+/// measured with magpile's own analysis and printed; YADE's and LIGGGHTS's are checked
+/// one-sided (steeper, flatter).
 #[test]
 #[ignore]
 fn pile_matches_lammps_statistically() {
@@ -122,18 +123,48 @@ fn pile_matches_lammps_statistically() {
         if out.contains("compared nothing") {
             continue;
         }
-        let angles: Vec<String> = (1..=6)
+        let angles: Vec<f64> = (1..=6)
             .map(|s| {
                 let disks = read_disks(&dir.join(format!("pile_{set}{fsuffix}_magpile_{s}.txt")));
-                format!("{:.2}", angle_of_repose(&disks))
+                angle_of_repose(&disks)
             })
             .collect();
-        println!("set ({set}) f = {f} angle of repose (deg): magpile seeds {angles:?}");
-        for variant in ["-gs", ""] {
-            let file = reference.join(format!("pile_{set}_lammps{variant}{fsuffix}_final.txt"));
+        let n = angles.len() as f64;
+        let mean = angles.iter().sum::<f64>() / n;
+        let sd = (angles.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+        println!(
+            "set ({set}) f = {f} angle of repose (deg): magpile seeds {:?}, mean {mean:.2} +- {sd:.2}",
+            angles.iter().map(|a| format!("{a:.2}")).collect::<Vec<_>>()
+        );
+        // The peers' final snapshots, with the direction peer_pile.c expects: YADE's static
+        // friction makes a steeper pile, LIGGGHTS's weak slip damping a flatter one; those two
+        // are checked one-sided (3 sd of magpile's seeds, times sqrt(1 + 1/n) for the mean's
+        // error). A single snapshot's angle scatters with the avalanches; the LAMMPS runs share
+        // magpile's friction law and are printed only (docs/peers.md, benchmark 4).
+        let tol = 3.0 * sd * (1.0 + 1.0 / n).sqrt();
+        for (peer, expect) in [
+            ("lammps-gs", 0),
+            ("lammps", 0),
+            ("yade", 1),
+            ("liggghts", -1),
+        ] {
+            let file = reference.join(format!("pile_{set}_{peer}{fsuffix}_final.txt"));
             if file.exists() {
                 let angle = angle_of_repose(&read_disks(&file));
-                println!("set ({set}) f = {f} angle of repose (deg): lammps{variant} {angle:.2}");
+                println!("set ({set}) f = {f} angle of repose (deg): {peer} {angle:.2}");
+                let ok = match expect {
+                    1 => angle >= mean - tol,
+                    -1 => angle <= mean + tol,
+                    _ => true,
+                };
+                if !ok {
+                    println!(
+                        "  {peer}: {angle:.2} deg against magpile's {mean:.2} +- {sd:.2}: \
+                         not {} (tolerance {tol:.2})",
+                        if expect > 0 { "steeper" } else { "flatter" }
+                    );
+                    failed.push(format!("set ({set}) f = {f} angle of repose of {peer}"));
+                }
             }
         }
     }
@@ -156,6 +187,8 @@ fn angle_of_repose_of_snapshots() {
             "pile_a_lammps-gs_final.txt",
             "pile_b_lammps-gs_final.txt",
             "pile_a_lammps-gs-f6_final.txt",
+            "pile_a_yade_final.txt",
+            "pile_a_liggghts_final.txt",
         ]
         .iter()
         .map(|f| r.join(f))

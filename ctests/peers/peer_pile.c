@@ -1,16 +1,24 @@
 /* Benchmark 4 of docs/peers.md: the paper's pile, set (a) or (b) at f = 0, or set (a) at f > 0,
- * shortened to the number of insertions the LAMMPS references used
- * (reference/pile_<set>_lammps{-gs,}[-f<f>]_series.txt, "# param insertions"; the paper has
- * 12000). At f > 0 LAMMPS's dipole torque was removed every step (lammps/pile.py). magpile runs it with several seeds; each LAMMPS run must
- * fall inside the seed-to-seed scatter of each observable. The two LAMMPS runs differ only in
- * where its slip damping (proportional to the contact radius) equals magpile's constant
- * gamma_t: at a resting contact ("-gs", what a pile's friction mostly is) or at the overlap of a
- * 0.5 m/s impact (as in benchmark 2; 8 times smaller at rest).
+ * shortened to the number of insertions the peer references used
+ * (reference/pile_<set>_<peer>[-f<f>]_series.txt, "# param insertions"; the paper has 12000).
+ * At f > 0 LAMMPS's dipole torque was removed every step (lammps/pile.py). magpile runs it with
+ * several seeds; each peer run must fall inside the seed-to-seed scatter of each observable,
+ * two-sided where the peer models the pile's contacts as magpile does, one-sided where a known
+ * model difference pushes it one way:
+ *
+ *   lammps-gs  LAMMPS, slip damping (proportional to the contact radius) equal to magpile's
+ *              gamma_t at a resting contact: two-sided;
+ *   lammps     the same matched at the overlap of a 0.5 m/s impact (8 times smaller at rest):
+ *              a weaker pile, one-sided;
+ *   yade       (set a, f = 0) Hertz-Mindlin with a tangential spring: static friction, which
+ *              magpile lacks, holds a stronger pile, one-sided;
+ *   liggghts   (set a, f = 0) tangential no_history, slip damping ~12 times weaker than
+ *              gamma_t at rest: a weaker pile, one-sided.
  *
  *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b] [f]
  *
  * With a prefix, each seed's final state is written to <prefix>_<seed>.txt as "x y r" lines
- * (m), the format of reference/pile_a_lammps*_final.txt, for the angle-of-repose analysis. */
+ * (m), the format of reference/pile_a_<peer>*_final.txt, for the angle-of-repose analysis. */
 #include "check.h"
 #include "peer_ref.h"
 
@@ -56,14 +64,22 @@ int main(int argc, char **argv) {
     if (!(force_ratio >= 0.0)) force_ratio = 0.0;
     char fsuffix[32] = "";
     if (force_ratio > 0.0) snprintf(fsuffix, sizeof fsuffix, "-f%g", force_ratio);
-    char variants[2][96];
-    snprintf(variants[0], sizeof variants[0], "pile_%c_lammps-gs%s_series.txt", set, fsuffix);
-    snprintf(variants[1], sizeof variants[1], "pile_%c_lammps%s_series.txt", set, fsuffix);
+    /* The peer runs, with the direction a known model difference moves them: +1 a weaker pile
+     * than magpile's, -1 a stronger one, 0 none expected (two-sided). */
+    enum { NRUNS = 4 };
+    static const char *PEER[NRUNS] = {"lammps-gs", "lammps", "yade", "liggghts"};
+    static const char *LABEL[NRUNS] = {"lammps gamma@rest", "lammps gamma@impact", "yade",
+                                       "liggghts"};
+    static const int EXPECT[NRUNS] = {0, +1, -1, +1};
+    char variants[NRUNS][96];
+    for (int w = 0; w < NRUNS; w++)
+        snprintf(variants[w], sizeof variants[w], "pile_%c_%s%s_series.txt", set, PEER[w],
+                 fsuffix);
 
-    double lq[2][NQ];
-    int have[2] = {0, 0};
+    double lq[NRUNS][NQ];
+    int have[NRUNS] = {0};
     long insertions = 0;
-    for (int w = 0; w < 2; w++) {
+    for (int w = 0; w < NRUNS; w++) {
         long ins = load_series(dir, variants[w], lq[w]);
         if (ins == 0) continue;
         if (insertions && ins != insertions) {
@@ -74,7 +90,7 @@ int main(int argc, char **argv) {
         have[w] = 1;
     }
     if (!insertions) {
-        printf("lammps: no reference file pile_%c_lammps*%s_series.txt, compared nothing\n", set,
+        printf("peers: no reference file pile_%c_<peer>%s_series.txt, compared nothing\n", set,
                fsuffix);
         return check_done("peer_pile");
     }
@@ -122,21 +138,27 @@ int main(int argc, char **argv) {
     printf("benchmark 4: pile, set (%c), f = %g, %ld insertions (the paper: 12000), %d magpile "
            "seeds\n",
            set, force_ratio, insertions, seeds);
-    printf("%-31s | %-19s | %-17s | %s\n", "quantity", "magpile mean +- sd", "lammps gamma@rest",
-           "lammps gamma@impact");
+    printf("%-31s | %-19s", "quantity", "magpile mean +- sd");
+    for (int w = 0; w < NRUNS; w++)
+        if (have[w]) printf(" | %19s", LABEL[w]);
+    printf("\n");
     for (int q = 0; q < NQ; q++) {
         double m = 0, v = 0;
         for (int s = 0; s < seeds; s++) m += mq[s][q] / seeds;
         for (int s = 0; s < seeds; s++) v += (mq[s][q] - m) * (mq[s][q] - m) / (seeds - 1);
         double sd = sqrt(v);
-        printf("%-31s | %8.1f +- %-7.1f | %17.1f | %17.1f\n", NAMES[q], m, sd,
-               have[0] ? lq[0][q] : NAN, have[1] ? lq[1][q] : NAN);
-        /* One LAMMPS run against the scatter of magpile's seeds: the codes share the contact
-         * law, walls, sticky bottom, insertion and removal rules (and at f > 0 the dipole
-         * forces, with LAMMPS's dipole torque removed); they differ in the slip
-         * damping's dependence on the contact radius, LAMMPS's single damping eta for all grain
-         * sizes, and the random streams. The LAMMPS value must lie within 3 sd of magpile's
-         * mean (times sqrt(1 + 1/seeds) for the mean's own error), with a floor of 3 grains for
+        printf("%-31s | %8.1f +- %-7.1f", NAMES[q], m, sd);
+        for (int w = 0; w < NRUNS; w++)
+            if (have[w]) printf(" | %19.1f", lq[w][q]);
+        printf("\n");
+        /* One peer run against the scatter of magpile's seeds. LAMMPS shares the contact law,
+         * walls, sticky bottom, insertion and removal rules (and at f > 0 the dipole forces,
+         * with LAMMPS's dipole torque removed); it differs in the slip damping's dependence on
+         * the contact radius, its single damping eta for all grain sizes, and the random
+         * streams. YADE and LIGGGHTS share the geometry, the rules, the grains inserted (the
+         * draws of LAMMPS's run) and the elastic law, not the damping or friction laws
+         * (docs/peers.md). The peer value must lie within 3 sd of magpile's mean (times
+         * sqrt(1 + 1/seeds) for the mean's own error), with a floor of 3 grains for
          * quantities that hardly scatter. The sd of n seeds is itself uncertain by about
          * 1/sqrt(2(n - 1)): ~50 % with 3 seeds, ~32 % with the 6 that tests/peers.rs uses, so
          * this catches gross disagreements only; docs/peers.md reads the numbers. */
@@ -144,28 +166,33 @@ int main(int argc, char **argv) {
         if (tol < 3.0) tol = 3.0;
         /* The first outflow (q = 3, -1 = none yet) is a number only where every run had one:
          * a short f > 0 pile may end before it spills (a mean of -1s and insertion numbers
-         * means nothing). Then it is only printed; a LAMMPS run that spilled more than 3 grains
+         * means nothing). Then it is only printed; a peer run that spilled more than 3 grains
          * where no magpile seed did (or the reverse) still fails, through the outflow total. */
         int comparable = 1;
         if (q == 3) {
             for (int s = 0; s < seeds; s++)
                 if (mq[s][3] < 0) comparable = 0;
-            for (int w = 0; w < 2; w++)
+            for (int w = 0; w < NRUNS; w++)
                 if (have[w] && lq[w][3] < 0) comparable = 0;
             if (!comparable) printf("%-31s   (not compared: some run had no outflow)\n", "");
         }
-        /* The run matched at rest (w = 0) models the pile's resting contacts as magpile does:
-         * two-sided. The run matched at impact (w = 1) has 8 times less slip damping at rest,
-         * a known model deviation that makes a weaker pile (docs/peers.md, benchmark 4): it is
-         * checked one-sided, not stronger than magpile's by more than the tolerance (grains
-         * in the system and the first outflow not later/higher, the outflow total not lower;
-         * the random base, two-sided). */
+        /* A weaker pile holds fewer grains and spills more and earlier (WEAKER[q]: the sign of
+         * the change; the random base, 0, is compared two-sided for every run). A run expected
+         * weaker (EXPECT +1) may lie any distance on the weaker side, but no more than the
+         * tolerance on the stronger side; a run expected stronger (-1) the reverse. */
         static const int WEAKER[NQ] = {-1, 0, +1, -1};
-        if (have[0] && comparable) CHECK(fabs(lq[0][q] - m) <= tol);
-        if (have[1] && comparable) {
-            if (WEAKER[q] < 0) CHECK(lq[1][q] - m <= tol);
-            if (WEAKER[q] > 0) CHECK(m - lq[1][q] <= tol);
-            if (WEAKER[q] == 0) CHECK(fabs(lq[1][q] - m) <= tol);
+        for (int w = 0; w < NRUNS; w++) {
+            if (!have[w] || !comparable) continue;
+            int dir = WEAKER[q] * EXPECT[w]; /* expected sign of (peer - magpile), 0: none */
+            double dev = lq[w][q] - m;
+            int ok = dir < 0 ? dev <= tol : dir > 0 ? -dev <= tol : fabs(dev) <= tol;
+            if (!ok)
+                printf("%-31s   %s: %+.1f from magpile's mean, tolerance %.1f (%s)\n", "", PEER[w],
+                       dev, tol,
+                       dir < 0   ? "one-sided, expected lower"
+                       : dir > 0 ? "one-sided, expected higher"
+                                 : "two-sided");
+            CHECK(ok);
         }
     }
     return check_done("peer_pile");

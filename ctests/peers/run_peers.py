@@ -571,6 +571,109 @@ def lammps_pile(exe, work):
     write_reference(f"pile_{pile_set}_lammps{suffix}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
+
+
+def pile_draws(n):
+    """The insertions' (diameter, offset of the centre from the wall), drawn as lammps/pile.py
+    draws them (random.Random(PILE_SEED): the mean of 4 uniforms in [0.7, 0.9] mm, then
+    d/2 + U[0, 1] d): YADE and LIGGGHTS get the list, so all three peers insert the same grains
+    at the same places (in a fired pile the draws do not depend on the state)."""
+    import random
+
+    rnd = random.Random(PILE_SEED)
+    out = []
+    for _ in range(n):
+        d = sum(rnd.uniform(0.7e-3, 0.9e-3) for _ in range(4)) / 4
+        out.append((d, 0.5 * d + rnd.uniform(0.0, 1.0) * d))
+    return out
+
+
+def pile_common():
+    """Parameters every peer's pile shares (set a, f = 0: YADE and LIGGGHTS have no dipoles and
+    only the fired insertion is emulated there)."""
+    if os.environ.get("PEERS_PILE_SET", "a") != "a" or float(os.environ.get("PEERS_PILE_F", "0")) != 0:
+        raise RuntimeError("this peer's pile is set (a) at f = 0 only (PEERS_PILE_SET=a, PEERS_PILE_F=0)")
+    return {"g": M.G, "dt": M.DT, "rho": M.RHO, "d_mean": M.D_MEAN,
+            "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN, "impact_speed": 0.5,
+            "interval": 3000, "insertions": PILE_INSERTIONS, "mode": "fired", "seed": PILE_SEED}
+
+
+def write_pile(peer, version, commands, shown, series, final, notes):
+    notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"] + list(notes)
+    write_reference(f"pile_a_{peer}_series.txt", peer, version, commands, shown,
+                    ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
+    write_reference(f"pile_a_{peer}_final.txt", peer, version, commands, shown,
+                    ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
+
+
+def read_pile(out):
+    series = [[int(t) for t in l.split()] for l in open(out + "_series.txt")]
+    final = [[float(t) for t in l.split()] for l in open(out + "_final.txt")]
+    return series, final
+
+
+def yade_pile(exe, work):
+    """Set (a), f = 0, PILE_INSERTIONS insertions: yade/pile.py (sticky bottom, fired insertion
+    and removal in the script; Hertz-Mindlin as in the static pile)."""
+    import json
+
+    params = dict(pile_common(), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
+                  muw=M.MU_WALL, verlet_dist=0.5 * COST_SKIN)
+    pfile = os.path.join(work, "pile.json")
+    out = os.path.join(work, "pile")
+    with open(pfile, "w") as f:
+        json.dump(dict(params, out=out, draws=pile_draws(PILE_INSERTIONS)), f)
+    cmd = ["env", f"PEERS_PARAMS={pfile}", exe, "-j", "1", "-n", "-x",
+           os.path.join(HERE, "yade", "pile.py")]
+    run(cmd, work, os.path.join(work, "pile.out"))
+    series, final = read_pile(out)
+    write_pile("yade", yade_version(exe), [shorten(cmd, work)], params, series, final,
+               ["insertion draws: random.Random(seed) as lammps/pile.py, passed to the script "
+                "(not in the params)"])
+
+def liggghts_pile(exe, work):
+    """Set (a), f = 0, PILE_INSERTIONS insertions: liggghts/pile.in (sticky bottom, fired
+    insertion and removal with variables and a loop in the input script; contact law as in the
+    static pile)."""
+    params = dict(pile_common(), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
+                  muw=M.MU_WALL, skin=COST_SKIN, chunk=PILE_LIGGGHTS_CHUNK)
+    if params["interval"] % params["chunk"]:
+        raise RuntimeError("PEERS_PILE_LIGGGHTS_CHUNK must divide 3000")
+    draws = pile_draws(PILE_INSERTIONS + 1)  # one more: pile.in's "next" must not exhaust them
+    dfile, xfile = os.path.join(work, "draws.txt"), os.path.join(work, "offsets.txt")
+    with open(dfile, "w") as f:
+        f.write("".join(f"{d!r}\n" for d, _ in draws))
+    with open(xfile, "w") as f:
+        f.write("".join(f"{x!r}\n" for _, x in draws))
+    vars_ = {"youngs": M.E, "poisson": M.NU, "e": M.RESTITUTION, "mup": M.MU_PARTICLE,
+             "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "rho": M.RHO, "L": params["bottom_length"],
+             "rc": params["cutoff"], "clear": M.D_MEAN,
+             "vfire": -math.sqrt(0.5 ** 2 - 2 * M.G * M.D_MEAN),
+             "xhi": params["bottom_length"] + params["cutoff"] + 0.005, "skin": COST_SKIN,
+             "interval": params["interval"], "insertions": PILE_INSERTIONS,
+             "chunk": params["chunk"], "draws": dfile,
+             "offsets": xfile, "out": os.path.join(work, "final.txt")}
+    log = os.path.join(work, "log.liggghts")
+    cmd = [exe, "-in", os.path.join(HERE, "liggghts", "pile.in"), "-log", log, "-echo", "log"] + var_args(vars_)
+    run(cmd, work, os.path.join(work, "pile.out"))
+    series = []
+    for line in open(log, errors="replace"):  # the banner has a non-UTF-8 byte
+        if line.startswith("SERIES"):
+            step, n, frozen = [int(t) for t in line.split()[1:]]
+            series.append([step, n, frozen, len(series) + 1 - n])
+    if len(series) != PILE_INSERTIONS:
+        raise RuntimeError(f"{len(series)} SERIES lines in {log}, not {PILE_INSERTIONS}")
+    lines = open(vars_["out"]).read().splitlines()
+    start = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
+    final = [[float(t) for t in l.split()] for l in lines[start:]]
+    write_pile("liggghts", liggghts_version(exe, work), [shorten(cmd, work)], params, series, final,
+               ["insertion draws: random.Random(seed) as lammps/pile.py, passed as the files "
+                "draws and offsets (not in the params); outflow_total = insertions so far - "
+                "grains in the box"])
+
+
+PILE_LIGGGHTS_CHUNK = int(os.environ.get("PEERS_PILE_LIGGGHTS_CHUNK", "300"))
+
 # ----------------------------------------------------------------------------- cost
 
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -858,9 +961,9 @@ PEERS = {
     "lammps": ("lmp", {"collisions": lammps_collisions, "oblique": lammps_oblique,
                        "static": lammps_static, "pile": lammps_pile, "dipoles": lammps_dipoles}),
     "liggghts": ("liggghts", {"collisions": liggghts_collisions, "oblique": liggghts_oblique,
-                              "static": liggghts_static}),
+                              "static": liggghts_static, "pile": liggghts_pile}),
     "yade": ("yade", {"collisions": yade_collisions, "oblique": yade_oblique,
-                      "static": yade_static}),
+                      "static": yade_static, "pile": yade_pile}),
 }
 BENCHES = ["collisions", "oblique", "static", "pile", "dipoles"]
 

@@ -91,7 +91,7 @@ fn dipole_forces_with(
     s.fx.resize(n + LANES, 0.0);
     s.fy.clear();
     s.fy.resize(n + LANES, 0.0);
-    s.own.clear();
+    // Every grain's sums are overwritten by the pass: sized, not cleared.
     s.own.resize(n, [0.0; 2 * LANES]);
     simd.dipole_pass(layout, s, cut2);
     for (k, &i) in layout.order.iter().enumerate() {
