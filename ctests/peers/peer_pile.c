@@ -150,6 +150,8 @@ int main(int argc, char **argv) {
         printf("%-31s | %8.1f +- %-7.1f", NAMES[q], m, sd);
         for (int w = 0; w < NRUNS; w++)
             if (have[w]) printf(" | %19.1f", lq[w][q]);
+        printf("\n%-31s   magpile seeds:", "");
+        for (int s = 0; s < seeds; s++) printf(" %.0f", mq[s][q]);
         printf("\n");
         /* One peer run against the scatter of magpile's seeds. LAMMPS shares the contact law,
          * walls, sticky bottom, insertion and removal rules (and at f > 0 the dipole forces,

@@ -573,6 +573,10 @@ def lammps_pile(exe, work):
 
 
 
+class Skipped(Exception):
+    """A benchmark this peer cannot run with the parameters asked for (not a failure)."""
+
+
 def pile_draws(n):
     """The insertions' (diameter, offset of the centre from the wall), drawn as lammps/pile.py
     draws them (random.Random(PILE_SEED): the mean of 4 uniforms in [0.7, 0.9] mm, then
@@ -592,7 +596,7 @@ def pile_common():
     """Parameters every peer's pile shares (set a, f = 0: YADE and LIGGGHTS have no dipoles and
     only the fired insertion is emulated there)."""
     if os.environ.get("PEERS_PILE_SET", "a") != "a" or float(os.environ.get("PEERS_PILE_F", "0")) != 0:
-        raise RuntimeError("this peer's pile is set (a) at f = 0 only (PEERS_PILE_SET=a, PEERS_PILE_F=0)")
+        raise Skipped("this peer's pile is set (a) at f = 0 only (PEERS_PILE_SET=a, PEERS_PILE_F=0)")
     return {"g": M.G, "dt": M.DT, "rho": M.RHO, "d_mean": M.D_MEAN,
             "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN, "impact_speed": 0.5,
             "interval": 3000, "insertions": PILE_INSERTIONS, "mode": "fired", "seed": PILE_SEED}
@@ -1004,6 +1008,8 @@ def main():
             print(f"{peer}: {bench} (scratch {work})")
             try:
                 fn(exe, work)
+            except Skipped as e:
+                print(f"{peer}: {bench} skipped: {e}")
             except Exception as e:  # report and go on with the next benchmark
                 print(f"{peer}: {bench} FAILED: {e}")
                 failed = True
