@@ -7,6 +7,15 @@ fn magpile() -> Command {
     Command::new(env!("CARGO_BIN_EXE_magpile"))
 }
 
+/// Fails with the program's stderr unless it exited successfully.
+fn assert_ok(out: &std::process::Output) {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
 fn tmp(name: &str) -> std::path::PathBuf {
     let d = std::env::temp_dir().join(format!("magpile-cli-{}-{name}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
@@ -48,11 +57,7 @@ fn surface_of_a_known_heap() {
     let file = dir.join("heap.txt");
     std::fs::write(&file, heap(25.0)).unwrap();
     let out = magpile().arg("surface").arg(&file).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let json = String::from_utf8(out.stdout).unwrap();
     for key in [
         "\"boundary\"",
@@ -107,11 +112,7 @@ fn a_lammps_dump_gives_the_same_analysis_as_plain_columns() {
     std::fs::write(dir.join("dump.lammpstrj"), dump).unwrap();
     let run = |f: &str| {
         let out = magpile().arg("surface").arg(dir.join(f)).output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_ok(&out);
         String::from_utf8(out.stdout).unwrap()
     };
     let (a, b) = (run("plain.txt"), run("dump.lammpstrj"));
@@ -194,11 +195,7 @@ fn run_writes_a_summary_and_its_data() {
         .arg(&dir)
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
     for key in [
         "f",
@@ -243,11 +240,7 @@ fn run_writes_a_summary_and_its_data() {
         .arg(dir.join("final.txt"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
 
     // `report` tells a heap from a tower: the same run, once as it is and once with one grain
     // placed 2 bottom lengths (20 D̄) up at the wall, so that the 41 grains fill about 0.3 of
@@ -270,11 +263,7 @@ fn run_writes_a_summary_and_its_data() {
         .arg(sweep.join("report"))
         .output()
         .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     let report = std::fs::read_to_string(sweep.join("report/report.md")).unwrap();
     let row = |name: &str| {
         report
@@ -387,11 +376,7 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
     // Restored, the run resumes and ends exactly as the uninterrupted one.
     std::fs::write(&ckpt, &good).unwrap();
     let out = args(&killed).output().unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("resuming from"));
     assert_eq!(
         files_without_timing(&straight),
@@ -427,11 +412,7 @@ fn every_instruction_set_gives_the_same_trajectory() {
             .arg(&dir)
             .output()
             .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        assert_ok(&out);
         finals.push(std::fs::read_to_string(dir.join("final.txt")).unwrap());
     }
     assert!(finals[0].lines().count() > 20);
