@@ -100,15 +100,11 @@ fn dipole_forces_with(
     }
 }
 
-/// The pair loop over the layout's groups; `s` holds the sorted, padded copies (length
+/// The pair loop over the layout's groups: the scalar path, and the reference that the
+/// intrinsics of `x86.rs` reproduce lane by lane. `s` holds the sorted, padded copies (length
 /// n + LANES) and every group lies within them (checked by the caller).
-#[inline(always)]
 fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
     let n = layout.order.len();
-    // Per-lane squared cutoffs of a group using `lanes` lanes: −∞ for the unused ones.
-    let cut2_by_lanes: [[f64; LANES]; LANES + 1] = std::array::from_fn(|lanes| {
-        std::array::from_fn(|l| if l < lanes { cut2 } else { f64::NEG_INFINITY })
-    });
     let (xs, ys, qs) = (&s.x[..n + LANES], &s.y[..n + LANES], &s.q[..n + LANES]);
     let (fxs, fys) = (&mut s.fx[..n + LANES], &mut s.fy[..n + LANES]);
     let own = &mut s.own[..n];
@@ -131,10 +127,7 @@ fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
                     &mut *(fys.as_mut_ptr().add(c) as *mut [f64; LANES]),
                 )
             };
-            let (a, c, dx, dy) =
-                pair_group(xk, yk, qk, xj, yj, qj, &cut2_by_lanes[g.lanes as usize]);
-            // One array at a time: the two force arrays could alias as far as the compiler
-            // knows, which would make an interleaved loop scalar.
+            let (a, c, dx, dy) = pair_group(xk, yk, qk, xj, yj, qj, g.lanes as usize, cut2);
             add_product(fxj, &a, &dx);
             add_product(fyj, &c, &dy);
             for l in 0..LANES {
@@ -162,9 +155,9 @@ fn subtract_own_sums(s: &mut DipoleScratch, n: usize) {
 
 /// Forces on the partners of one group of LANES sorted positions from grain (xk, yk) with
 /// scaled moment qk, as the coefficients (a, c) of [`dipole::pair_coefficients`] and the
-/// separations (dx, dy): the force on lane l is (a·dx, c·dy), zero beyond the per-lane
-/// cutoff √`cut2[l]` (m; −∞ for the group's unused lanes). Written as whole-array operations
-/// so that it compiles to vector instructions.
+/// separations (dx, dy): the force on lane l is (a·dx, c·dy), zero beyond the cutoff √`cut2`
+/// (m) and in the lanes from `lanes` on (the group's unused ones).
+#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn pair_group(
     xk: f64,
@@ -173,15 +166,15 @@ fn pair_group(
     xj: &[f64; LANES],
     yj: &[f64; LANES],
     qj: &[f64; LANES],
-    cut2: &[f64; LANES],
+    lanes: usize,
+    cut2: f64,
 ) -> Lanes4 {
     let (mut a, mut c, mut dx, mut dy) = ([0.0; LANES], [0.0; LANES], [0.0; LANES], [0.0; LANES]);
     for l in 0..LANES {
         (dx[l], dy[l]) = (xj[l] - xk, yj[l] - yk);
         let r2 = dx[l].mul_add(dx[l], dy[l] * dy[l]);
         let (fa, fc) = dipole::pair_coefficients(dy[l], r2, qk * qj[l]);
-        // Unused lanes have a cutoff of −∞.
-        let keep = r2 < cut2[l];
+        let keep = l < lanes && r2 < cut2;
         a[l] = if keep { fa } else { 0.0 };
         c[l] = if keep { fc } else { 0.0 };
     }

@@ -12,16 +12,15 @@ use std::arch::x86_64::*;
 
 use super::{DipoleScratch, StripLayout, LANES};
 
-/// The checked scratch slices of one pass: (x, y, q, fx, fy) of length n + LANES, and the own
-/// sums of length n.
-macro_rules! scratch {
-    ($layout:expr, $s:expr) => {{
-        let n = $layout.order.len();
-        assert!($s.x.len() >= n + LANES && $s.y.len() >= n + LANES && $s.q.len() >= n + LANES);
-        assert!($s.fx.len() >= n + LANES && $s.fy.len() >= n + LANES && $s.own.len() >= n);
-        assert!($layout.group_start.len() == n + 1);
-        n
-    }};
+/// The number of grains n of one pass, after checking that the scratch holds x, y, q, fx,
+/// fy of length n + LANES and the own sums of length n, and the layout a group range per
+/// grain: what the pointer arithmetic of the passes relies on.
+fn checked_len(layout: &StripLayout, s: &DipoleScratch) -> usize {
+    let n = layout.order.len();
+    assert!(s.x.len() >= n + LANES && s.y.len() >= n + LANES && s.q.len() >= n + LANES);
+    assert!(s.fx.len() >= n + LANES && s.fy.len() >= n + LANES && s.own.len() >= n);
+    assert!(layout.group_start.len() == n + 1);
+    n
 }
 
 /// The pass with AVX-512F: one group of 8 lanes per 512-bit register.
@@ -31,7 +30,7 @@ macro_rules! scratch {
 /// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
 #[target_feature(enable = "avx512f,fma")]
 pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
-    let n = scratch!(layout, s);
+    let n = checked_len(layout, s);
     let (xs, ys, qs) = (s.x.as_ptr(), s.y.as_ptr(), s.q.as_ptr());
     let (fxs, fys) = (s.fx.as_mut_ptr(), s.fy.as_mut_ptr());
     let (one, half_c, three_eighths, minus_five, two) = (
@@ -94,7 +93,7 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
 /// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
-    let n = scratch!(layout, s);
+    let n = checked_len(layout, s);
     let (xs, ys, qs) = (s.x.as_ptr(), s.y.as_ptr(), s.q.as_ptr());
     let (fxs, fys) = (s.fx.as_mut_ptr(), s.fy.as_mut_ptr());
     let (one, half_c, three_eighths, minus_five, two) = (
