@@ -20,14 +20,43 @@ const MAGIC: &[u8; 19] = b"MAGPILE-CHECKPOINT\0";
 /// Version of the checkpoint layout.
 pub const FORMAT_VERSION: u32 = 2;
 
+/// FNV-1a, 64 bit, fed piece by piece (for data written in pieces, e.g. a run's series files,
+/// whose checkpoint records the hash of what was written so far).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Fnv1a(u64);
+
+impl Default for Fnv1a {
+    fn default() -> Self {
+        Fnv1a(0xcbf2_9ce4_8422_2325)
+    }
+}
+
+impl Fnv1a {
+    /// Feeds `bytes`.
+    pub fn update(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.0 ^= b as u64;
+            self.0 = self.0.wrapping_mul(0x0000_0100_0000_01b3);
+        }
+    }
+
+    /// The hash of everything fed so far.
+    pub fn value(&self) -> u64 {
+        self.0
+    }
+
+    /// A hasher that continues from a hash `value` of earlier bytes (FNV-1a's state is its
+    /// value), e.g. to append to a file whose hash a checkpoint recorded.
+    pub fn from_value(value: u64) -> Fnv1a {
+        Fnv1a(value)
+    }
+}
+
 /// FNV-1a, 64 bit.
 fn fnv1a(bytes: &[u8]) -> u64 {
-    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
-    for &b in bytes {
-        h ^= b as u64;
-        h = h.wrapping_mul(0x0000_0100_0000_01b3);
-    }
-    h
+    let mut h = Fnv1a::default();
+    h.update(bytes);
+    h.value()
 }
 
 /// Little-endian byte writer (for callers that checkpoint more than a world, e.g. a run's
@@ -225,6 +254,22 @@ mod tests {
         let mut other = sealed;
         other[MAGIC.len()] = 9;
         assert!(open(&other).unwrap_err().to_string().contains("version"));
+    }
+
+    #[test]
+    fn fnv1a_matches_the_published_vectors_and_is_the_same_fed_in_pieces() {
+        // Test vectors of the FNV reference (64-bit FNV-1a of "", "a", "foobar").
+        assert_eq!(fnv1a(b""), 0xcbf2_9ce4_8422_2325);
+        assert_eq!(fnv1a(b"a"), 0xaf63_dc4c_8601_ec8c);
+        assert_eq!(fnv1a(b"foobar"), 0x8594_4171_f739_67e8);
+        let mut h = Fnv1a::default();
+        for piece in [&b"foo"[..], b"", b"ba", b"r"] {
+            h.update(piece);
+        }
+        assert_eq!(h.value(), fnv1a(b"foobar"));
+        let mut g = Fnv1a::from_value(fnv1a(b"foo"));
+        g.update(b"bar");
+        assert_eq!(g, h);
     }
 
     #[test]

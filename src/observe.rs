@@ -290,9 +290,16 @@ impl PileObserver {
         self.surface_failures
     }
 
-    /// Every outflow event so far, if kept.
+    /// Every outflow event so far (since the last [`PileObserver::take_outflow_events`]),
+    /// if kept.
     pub fn outflow_events(&self) -> &[MeasuredOutflow] {
         &self.outflow_events
+    }
+
+    /// Moves the kept outflow events out of the observer (to write them to disk as a run
+    /// goes); the avalanche detection is not affected.
+    pub fn take_outflow_events(&mut self) -> Vec<MeasuredOutflow> {
+        std::mem::take(&mut self.outflow_events)
     }
 
     /// The options in use.

@@ -225,12 +225,46 @@ fn run_writes_a_summary_and_its_data() {
     for f in [
         "config.txt",
         "counts.csv",
+        "surface.csv",
         "outflow.csv",
         "avalanches.csv",
         "final.txt",
     ] {
         assert!(dir.join(f).exists(), "{f} missing");
     }
+    // The series files are the record the summary was computed from: one count per 500
+    // steps, and the steady-state angle is the mean of surface.csv's angles from the steady
+    // start on (a plain mean of the same f64 values in the same order, so equal to rounding).
+    let counts = std::fs::read_to_string(dir.join("counts.csv")).unwrap();
+    assert_eq!(counts.lines().count(), 1 + 40 * 3000 / 500);
+    assert_eq!(
+        json_number(&summary, "outflow_total") as usize,
+        std::fs::read_to_string(dir.join("outflow.csv"))
+            .unwrap()
+            .lines()
+            .count()
+            - 1
+    );
+    let start = json_number(&summary, "steady_state_start_step");
+    let angles: Vec<f64> = std::fs::read_to_string(dir.join("surface.csv"))
+        .unwrap()
+        .lines()
+        .skip(1)
+        .map(|l| {
+            l.split(',')
+                .map(|v| v.parse().unwrap())
+                .collect::<Vec<f64>>()
+        })
+        .filter(|v| v[0] >= start)
+        .map(|v| v[1])
+        .collect();
+    assert!(angles.len() > 10, "{} steady surface samples", angles.len());
+    let mean = angles.iter().sum::<f64>() / angles.len() as f64;
+    let reported = json_number(&summary, "angle_of_repose_deg");
+    assert!(
+        (mean - reported).abs() < 1e-9 * reported,
+        "{mean} vs {reported}"
+    );
     let config = std::fs::read_to_string(dir.join("config.txt")).unwrap();
     assert!(config.contains("bottom_length_diameters = 10"));
     assert!(config.contains("insertion_mode = gentle"));
@@ -303,6 +337,7 @@ fn files_without_timing(dir: &std::path::Path) -> Vec<(String, String)> {
     for f in [
         "summary.json",
         "counts.csv",
+        "surface.csv",
         "outflow.csv",
         "avalanches.csv",
         "final.txt",
@@ -373,8 +408,33 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
     assert!(err.contains("truncated"), "{err}");
     assert_eq!(std::fs::read(&ckpt).unwrap(), bad);
 
-    // Restored, the run resumes and ends exactly as the uninterrupted one.
     std::fs::write(&ckpt, &good).unwrap();
+
+    // The time series are on disk beside the checkpoint, which records their lengths and
+    // hashes: a series file changed before the checkpoint's mark is refused, naming the file,
+    // and nothing is touched. (The killed run may have written past the mark: that tail is
+    // cut off on resume and written again.)
+    let counts = killed.join("counts.csv");
+    let original = std::fs::read_to_string(&counts).unwrap();
+    assert!(
+        original.lines().count() > 2,
+        "the counts were written as the run went"
+    );
+    let edited = original.replacen("step,particles\n500,", "step,particles\n500,9", 1);
+    assert_ne!(edited, original);
+    std::fs::write(&counts, &edited).unwrap();
+    let out = args(&killed).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("counts.csv") && err.contains("changed"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&counts).unwrap(), edited);
+    assert_eq!(std::fs::read(&ckpt).unwrap(), good);
+    std::fs::write(&counts, &original).unwrap();
+
+    // Restored, the run resumes and ends exactly as the uninterrupted one.
     let out = args(&killed).output().unwrap();
     assert_ok(&out);
     assert!(String::from_utf8_lossy(&out.stderr).contains("resuming from"));

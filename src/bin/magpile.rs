@@ -21,6 +21,11 @@ use std::time::Instant;
 mod plot;
 #[path = "../cli/report.rs"]
 mod report;
+#[path = "../cli/series.rs"]
+mod series;
+
+use magpile::measure::steady_state::{SteadyState, SurfaceAverages, SurfaceSample};
+use series::{Mark, RunSeries};
 
 use magpile::measure::alpha_shape::{default_alpha, AlphaMode, AlphaShape};
 use magpile::measure::statistics::average_avalanche_flow;
@@ -436,27 +441,40 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         .as_ref()
         .filter(|_| opts.checkpoint_every > 0)
         .map(|d| d.join("checkpoint.bin"));
-    let resumed = match &checkpoint_path {
-        Some(p) if p.exists() => Some(load_run_checkpoint(p, &cfg, observer_options)?),
+    let resumed = match (&checkpoint_path, &opts.out) {
+        (Some(p), Some(dir)) if p.exists() => {
+            Some(load_run_checkpoint(p, dir, &cfg, observer_options)?)
+        }
         _ => None,
     };
-    let (mut world, mut observer, mut particle_steps, wall_before) = match resumed {
+    let (mut world, mut observer, mut series, mut particle_steps, wall_before) = match resumed {
         Some(r) => {
             if print || !opts.quiet {
                 eprintln!(
                     "resuming from {} at step {}",
                     checkpoint_path.as_ref().unwrap().display(),
-                    r.0.step_count()
+                    r.world.step_count()
                 );
             }
             if let Some(dir) = &opts.out {
-                trim_dump(&dir.join("snapshots.dump"), r.0.step_count())?;
+                trim_dump(&dir.join("snapshots.dump"), r.world.step_count())?;
             }
-            r
+            (
+                r.world,
+                r.observer,
+                Some(r.series),
+                r.particle_steps,
+                r.wall_seconds,
+            )
         }
         None => (
             World::new(cfg.clone())?,
             PileObserver::new(observer_options, cfg.time_step, opts.out.is_some())?,
+            opts.out
+                .as_deref()
+                .map(RunSeries::create)
+                .transpose()
+                .map_err(Failure::Run)?,
             0.0,
             0.0,
         ),
@@ -464,6 +482,7 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let mut next_checkpoint =
         (world.step_count() / opts.checkpoint_every.max(1) + 1) * opts.checkpoint_every.max(1);
     let started = Instant::now();
+    let started_step = world.step_count();
     let terminal = std::io::stderr().is_terminal();
     let chunk = (cfg.insertion_interval * 50).max(opts.sample_interval);
     let mut last_line = Instant::now();
@@ -482,6 +501,12 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         observer.advance(&mut world, n)?;
         // The observer keeps what it needs; free the world's queue.
         world.take_outflow(usize::MAX);
+        // The series go to disk as the run goes, so memory does not grow with the run.
+        if let Some(s) = &mut series {
+            let (counts, surface) = observer.analysis_mut().take_series();
+            s.append(&counts, &surface, &observer.take_outflow_events())
+                .map_err(Failure::Run)?;
+        }
         particle_steps += n as f64 * 0.5 * (before + world.particle_count() as f64);
         if !opts.quiet
             && (terminal
@@ -489,17 +514,24 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
                 || world.step_count() == total_steps)
         {
             last_line = Instant::now();
-            progress(&world, &observer, total_steps, started, terminal);
+            progress(
+                &world,
+                &observer,
+                total_steps,
+                started,
+                started_step,
+                terminal,
+            );
         }
         if let Some(dir) = &opts.out {
             if opts.snapshot_every > 0 && world.step_count() % opts.snapshot_every == 0 {
                 append_dump(&dir.join("snapshots.dump"), &world)?;
             }
         }
-        if let Some(p) = &checkpoint_path {
+        if let (Some(p), Some(s)) = (&checkpoint_path, &mut series) {
             if world.step_count() == next_checkpoint && world.step_count() < total_steps {
                 let wall = wall_before + started.elapsed().as_secs_f64();
-                save_run_checkpoint(p, &world, &observer, particle_steps, wall)?;
+                save_run_checkpoint(p, &world, s, particle_steps, wall)?;
                 next_checkpoint += opts.checkpoint_every;
             }
         }
@@ -509,7 +541,8 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     }
     let wall = wall_before + started.elapsed().as_secs_f64();
     observer.analysis_mut().finish();
-    let summary = Summary::new(opts, &world, &observer, wall, particle_steps);
+    let measured = SeriesResults::of(&mut observer, series.as_mut())?;
+    let summary = Summary::new(opts, &world, &observer, &measured, wall, particle_steps);
     if print {
         summary.print();
     }
@@ -590,35 +623,28 @@ fn trim_dump(path: &std::path::Path, step: u64) -> Result<(), Failure> {
     Ok(())
 }
 
-/// A run checkpoint: the world's checkpoint plus the measurement records and the cost so far.
+/// First word of a run checkpoint's payload since the series are kept on disk (the earlier
+/// layout, which held the series inside the checkpoint, starts with the world's length).
+const RUN_CHECKPOINT_TAG: u64 = u64::from_le_bytes(*b"RUNSER01");
+
+/// A run checkpoint: the tag, the world's checkpoint, how far each series file was written
+/// (length and hash; the files are put on disk first), and the cost so far.
 fn save_run_checkpoint(
     path: &std::path::Path,
     world: &World,
-    obs: &PileObserver,
+    series: &mut RunSeries,
     particle_steps: f64,
     wall: f64,
 ) -> Result<(), Failure> {
     use magpile::checkpoint::{seal, write_atomically, Writer};
+    let marks = series.marks().map_err(Failure::Run)?;
     let mut w = Writer::default();
+    w.u64(RUN_CHECKPOINT_TAG);
     let world_bytes = world.checkpoint()?;
     w.u64(world_bytes.len() as u64);
     w.buf.extend_from_slice(&world_bytes);
-    let a = obs.analysis();
-    w.u64(a.counts().len() as u64);
-    for &(s, n) in a.counts() {
-        w.u64(s);
-        w.u64(n);
-    }
-    w.u64(a.surface_samples().len() as u64);
-    for s in a.surface_samples() {
-        w.u64(s.step);
-        w.f64(s.angle_deg);
-        w.f64(s.roughness_d);
-    }
-    w.u64(obs.outflow_events().len() as u64);
-    for e in obs.outflow_events() {
-        w.u64(e.particle_id);
-        w.u64(e.step);
+    for m in marks {
+        m.save(&mut w);
     }
     w.f64(particle_steps);
     w.f64(wall);
@@ -626,16 +652,24 @@ fn save_run_checkpoint(
         .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
 }
 
-type Resumed = (World, PileObserver, f64, f64);
+/// A run resumed from its checkpoint.
+struct Resumed {
+    world: World,
+    observer: PileObserver,
+    series: RunSeries,
+    particle_steps: f64,
+    wall_seconds: f64,
+}
 
+/// Loads a run checkpoint and the series files it refers to, and rebuilds the observer by
+/// replaying the series. Nothing is changed on disk unless everything checks out.
 fn load_run_checkpoint(
     path: &std::path::Path,
+    dir: &std::path::Path,
     cfg: &Config,
     options: ObserverOptions,
 ) -> Result<Resumed, Failure> {
     use magpile::checkpoint::{open, Reader};
-    use magpile::measure::avalanches::OutflowEvent;
-    use magpile::measure::steady_state::SurfaceSample;
     let fail = |m: String| {
         Failure::Input(format!(
             "{}: {m}; delete it to start the run afresh",
@@ -644,57 +678,58 @@ fn load_run_checkpoint(
     };
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
     let payload = open(&bytes).map_err(|e| fail(e.to_string()))?;
-    let mut r = Reader::new(payload);
     let m = |e: magpile::Error| fail(e.to_string());
+    let mut r = Reader::new(payload);
+    if r.u64("run checkpoint").map_err(m)? != RUN_CHECKPOINT_TAG {
+        return Err(fail(
+            "the checkpoint was written by an earlier magpile, which kept the time series \
+             inside it; resume it with that build"
+                .into(),
+        ));
+    }
     let len = r.u64("world").map_err(m)? as usize;
-    if len > payload.len() {
+    if len > payload.len() - 16 {
         return Err(fail("checkpoint is corrupt: world length".into()));
     }
-    let world = World::from_checkpoint(&payload[8..8 + len]).map_err(m)?;
+    let world = World::from_checkpoint(&payload[16..16 + len]).map_err(m)?;
     if format!("{:?}", world.config()) != format!("{cfg:?}") {
         return Err(fail(
             "the checkpoint belongs to a run with a different configuration".into(),
         ));
     }
-    let mut r2 = Reader::new(&payload[8 + len..]);
-    let r = &mut r2;
-    let n = r.u64("counts").map_err(m)?;
-    let mut counts = Vec::new();
-    for _ in 0..n {
-        counts.push((r.u64("counts").map_err(m)?, r.u64("counts").map_err(m)?));
-    }
-    let n = r.u64("surface").map_err(m)?;
-    let mut samples = Vec::new();
-    for _ in 0..n {
-        samples.push(SurfaceSample {
-            step: r.u64("surface").map_err(m)?,
-            angle_deg: r.f64("surface").map_err(m)?,
-            roughness_d: r.f64("surface").map_err(m)?,
-        });
-    }
-    let n = r.u64("outflow").map_err(m)?;
-    let mut events = Vec::new();
-    for _ in 0..n {
-        events.push(OutflowEvent {
-            particle_id: r.u64("outflow").map_err(m)?,
-            step: r.u64("outflow").map_err(m)?,
-        });
-    }
+    let mut r = Reader::new(&payload[16 + len..]);
+    let marks = [
+        Mark::load(&mut r).map_err(m)?,
+        Mark::load(&mut r).map_err(m)?,
+        Mark::load(&mut r).map_err(m)?,
+    ];
     let particle_steps = r.f64("cost").map_err(m)?;
     let wall = r.f64("cost").map_err(m)?;
     if !r.finished() {
         return Err(fail("checkpoint is corrupt: trailing data".into()));
     }
-    let obs = PileObserver::replay(
+    let (series, data) = RunSeries::resume(dir, marks)
+        .map_err(|e| fail(format!("cannot resume its time series: {e}")))?;
+    let mut observer = PileObserver::replay(
         options,
         world.config().time_step,
-        &counts,
-        &samples,
-        &events,
+        &data.counts,
+        &data.surface,
+        &data.outflow,
         world.outflow_total(),
     )
     .map_err(m)?;
-    Ok((world, obs, particle_steps, wall))
+    drop(data);
+    // Only what comes after the checkpoint is kept in memory from here on.
+    let _ = observer.analysis_mut().take_series();
+    let _ = observer.take_outflow_events();
+    Ok(Resumed {
+        world,
+        observer,
+        series,
+        particle_steps,
+        wall_seconds: wall,
+    })
 }
 
 // ---------------------------------------------------------------------------------------
@@ -828,10 +863,19 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
     }
 }
 
-fn progress(world: &World, obs: &PileObserver, total: u64, started: Instant, terminal: bool) {
+/// One progress line; `started_step`: the step this process started from (a resumed run's
+/// rate counts only its own steps).
+fn progress(
+    world: &World,
+    obs: &PileObserver,
+    total: u64,
+    started: Instant,
+    started_step: u64,
+    terminal: bool,
+) {
     let done = world.step_count() as f64 / total as f64;
     let elapsed = started.elapsed().as_secs_f64();
-    let rate = world.step_count() as f64 / elapsed.max(1e-9);
+    let rate = (world.step_count() - started_step) as f64 / elapsed.max(1e-9);
     let eta = (total - world.step_count()) as f64 / rate.max(1e-9);
     let angle = obs
         .last_surface()
@@ -857,6 +901,44 @@ fn progress(world: &World, obs: &PileObserver, total: u64, started: Instant, ter
         let _ = std::io::stderr().flush();
     } else {
         eprintln!("{line}");
+    }
+}
+
+/// What the summary takes from the count and surface series.
+struct SeriesResults {
+    steady: Option<SteadyState>,
+    averages: Option<SurfaceAverages>,
+    last: Option<SurfaceSample>,
+}
+
+impl SeriesResults {
+    /// From the series files when the run streamed them (read back one at a time, the surface
+    /// only from the steady start on, so the end of a long run does not hold both series),
+    /// else from the observer's memory.
+    fn of(obs: &mut PileObserver, files: Option<&mut RunSeries>) -> Result<SeriesResults, Failure> {
+        use magpile::measure::steady_state::{average_surface, detect_steady_state};
+        let Some(files) = files else {
+            let (counts, surface) = obs.analysis_mut().take_series();
+            let steady = detect_steady_state(&counts).ok();
+            return Ok(SeriesResults {
+                averages: steady
+                    .as_ref()
+                    .and_then(|s| average_surface(&surface, s.start_step).ok()),
+                last: surface.last().copied(),
+                steady,
+            });
+        };
+        files.finish().map_err(Failure::Run)?;
+        let steady = detect_steady_state(&files.read_counts().map_err(Failure::Run)?).ok();
+        let from = steady.as_ref().map_or(u64::MAX, |s| s.start_step);
+        let (surface, last) = files.read_surface_from(from).map_err(Failure::Run)?;
+        Ok(SeriesResults {
+            averages: steady
+                .as_ref()
+                .and_then(|s| average_surface(&surface, s.start_step).ok()),
+            last,
+            steady,
+        })
     }
 }
 
@@ -924,6 +1006,7 @@ impl Summary {
         opts: &RunOptions,
         world: &World,
         obs: &PileObserver,
+        series: &SeriesResults,
         wall: f64,
         particle_steps: f64,
     ) -> Summary {
@@ -931,16 +1014,15 @@ impl Summary {
             value: f64::NAN,
             error: f64::NAN,
         };
-        let analysis = obs.analysis();
-        let steady = analysis.steady_state().ok();
+        let steady = series.steady.clone();
         // The count must have stopped drifting (see magpile::measure::steady_state).
         let reached = steady
             .as_ref()
             .is_some_and(|s| s.drift_z.is_finite() && s.drift_z.abs() <= 3.0);
         let drift_z = steady.as_ref().map_or(f64::NAN, |s| s.drift_z);
-        let last = obs.analysis().surface_samples().last();
-        let (angle, roughness) = match analysis.surface_averages() {
-            Ok(a) => (
+        let last = series.last.as_ref();
+        let (angle, roughness) = match &series.averages {
+            Some(a) => (
                 Estimate {
                     value: a.angle_deg.mean,
                     error: a.angle_deg.std_error,
@@ -950,10 +1032,18 @@ impl Summary {
                     error: a.roughness_d.std_error,
                 },
             ),
-            Err(_) => (nan, nan),
+            None => (nan, nan),
         };
         let particles_mean = steady.as_ref().map_or(f64::NAN, |s| s.level);
-        let avalanches = analysis.steady_avalanches().unwrap_or_default();
+        // Completed avalanches that started in the steady state.
+        let avalanches: Vec<_> = steady.as_ref().map_or_else(Vec::new, |s| {
+            obs.analysis()
+                .avalanches()
+                .iter()
+                .copied()
+                .filter(|a| a.start_step >= s.start_step)
+                .collect()
+        });
         let flow = average_avalanche_flow(&avalanches, 2, u64::MAX)
             .map(|f| Estimate {
                 value: f.flow_per_s,
@@ -1126,7 +1216,7 @@ fn write_outputs(
     obs: &PileObserver,
     summary: &Summary,
 ) -> Result<(), Failure> {
-    write_file(dir.join("summary.json"), &summary.json())?;
+    // counts.csv, surface.csv and outflow.csv were written as the run went (series.rs).
     let mut cfg = format!(
         "# magpile {} configuration (set {}); rerun with --param NAME=VALUE\n",
         env!("CARGO_PKG_VERSION"),
@@ -1136,16 +1226,6 @@ fn write_outputs(
         let _ = writeln!(cfg, "{k} = {v}");
     }
     write_file(dir.join("config.txt"), &cfg)?;
-    let mut counts = String::from("step,particles\n");
-    for (s, n) in obs.analysis().counts() {
-        let _ = writeln!(counts, "{s},{n}");
-    }
-    write_file(dir.join("counts.csv"), &counts)?;
-    let mut out = String::from("particle_id,step\n");
-    for e in obs.outflow_events() {
-        let _ = writeln!(out, "{},{}", e.particle_id, e.step);
-    }
-    write_file(dir.join("outflow.csv"), &out)?;
     let mut av = String::from("start_step,end_step,size,duration_steps,duration_s\n");
     for a in obs.analysis().avalanches() {
         let _ = writeln!(
@@ -1166,6 +1246,8 @@ fn write_outputs(
     }
     write_file(dir.join("final.txt"), &fin)?;
     write_file(dir.join("pile.svg"), &pile_svg(world, &snap))?;
+    // Last: a run directory with a summary.json is complete (sweep skips it).
+    write_file(dir.join("summary.json"), &summary.json())?;
     Ok(())
 }
 
