@@ -231,7 +231,14 @@ fn main() {
         Some(i) => args[i + 1].split(',').map(|k| k.parse().unwrap()).collect(),
         None => vec![1],
     };
-    println!("{steps} steps per pile, best of {repeats}\n");
+    if let Err(m) = magpile::check_simd_request() {
+        eprintln!("bench: {m}");
+        std::process::exit(2);
+    }
+    println!(
+        "{steps} steps per pile, best of {repeats}, dipole pass on {}\n",
+        magpile::instruction_set()
+    );
     println!(
         "| f | k | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
     );

@@ -33,6 +33,7 @@ pub mod world;
 pub use config::{BottomMode, Config, InsertionMode, PaperSet};
 pub use error::{Error, Result};
 pub use insertion::InsertionStats;
+pub use kernels::{check_simd_request, instruction_set};
 pub use particles::ParticleId;
 pub use world::{
     Contact, Energies, OutflowEvent, ParticleSpec, ParticleState, World, WALL_BOTTOM, WALL_LEFT,

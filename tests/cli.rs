@@ -328,6 +328,14 @@ fn bad_run_options_exit_2() {
         let out = magpile().args(args).output().unwrap();
         assert_eq!(out.status.code(), Some(2), "{args:?}");
     }
+    // A mistyped instruction-set request is refused, not silently replaced by another path.
+    let out = magpile()
+        .env("MAGPILE_SIMD", "avx9")
+        .args(["run", "--insertions", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("MAGPILE_SIMD=`avx9`"));
     let out = magpile().args(["run", "--list-params"]).output().unwrap();
     assert!(String::from_utf8_lossy(&out.stdout).contains("tangential_viscosity = 0.02"));
 }

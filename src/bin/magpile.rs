@@ -72,11 +72,19 @@ RUN OPTIONS
                       it and gives bit-identical results; 0 disables
   --quiet             no progress output
 
+ENVIRONMENT
+  MAGPILE_SIMD=scalar|avx2  run the dipole pass on a narrower instruction set than the CPU's
+                      widest (same bits; for timing other machines). Another value: exit 2.
+
 Exit codes: 0 success, 1 simulation error, 2 bad usage or malformed input.
 ";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
+    if let Err(m) = magpile::check_simd_request() {
+        eprintln!("magpile: {m}; refusing to run on a path that was not asked for");
+        return ExitCode::from(2);
+    }
     let result = match args.first().map(String::as_str) {
         None => quick_default(),
         Some("run") => run(&args[1..]),
@@ -1111,6 +1119,10 @@ impl Summary {
             (
                 "magnetic_refresh_interval".into(),
                 Json::Int(world.config().magnetic_refresh_interval),
+            ),
+            (
+                "instruction_set".into(),
+                Json::Str(magpile::instruction_set().into()),
             ),
             (
                 "peak_rss_mib".into(),

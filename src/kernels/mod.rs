@@ -216,21 +216,57 @@ enum Simd {
     Avx512,
 }
 
+/// The instruction set the dipole pass uses in this process: `"avx512"`, `"avx2"` or
+/// `"scalar"` (the widest of this CPU, or the narrower one `MAGPILE_SIMD` asks for). Every
+/// path gives the same bits; this is for reports of timing.
+pub fn instruction_set() -> &'static str {
+    match Simd::detect() {
+        Simd::Scalar => "scalar",
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => "avx2",
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => "avx512",
+    }
+}
+
+/// Checks the environment variable `MAGPILE_SIMD`: `Ok` if it is unset or names a path this
+/// CPU has (`scalar`, or `avx2` on an x86-64 with AVX2 and FMA); otherwise a message saying
+/// what was asked and what will be used instead. The engine itself never fails on it (it
+/// uses the widest path instead); a program can call this to refuse a mistyped request.
+pub fn check_simd_request() -> Result<(), String> {
+    Simd::requested().map(|_| ())
+}
+
 impl Simd {
     /// The widest instruction set of this CPU, or a narrower one named by the environment
     /// variable `MAGPILE_SIMD` (`scalar`, `avx2`; for timing the paths of other machines, and
-    /// for checking that they give the same bits). Read once per process.
+    /// for checking that they give the same bits). Read once per process; a request that
+    /// cannot be met falls back to the widest (see [`check_simd_request`]).
     fn detect() -> Simd {
         static CHOSEN: std::sync::OnceLock<Simd> = std::sync::OnceLock::new();
-        *CHOSEN.get_or_init(|| {
-            let widest = Simd::widest();
-            match std::env::var("MAGPILE_SIMD").as_deref() {
-                Ok("scalar") => Simd::Scalar,
-                #[cfg(target_arch = "x86_64")]
-                Ok("avx2") if !matches!(widest, Simd::Scalar) => Simd::Avx2,
-                _ => widest,
+        *CHOSEN.get_or_init(|| Simd::requested().unwrap_or_else(|_| Simd::widest()))
+    }
+
+    /// What `MAGPILE_SIMD` asks for, if this CPU has it.
+    fn requested() -> Result<Simd, String> {
+        let widest = Simd::widest();
+        match std::env::var("MAGPILE_SIMD") {
+            Err(std::env::VarError::NotPresent) => Ok(widest),
+            Ok(v) if v == "scalar" => Ok(Simd::Scalar),
+            #[cfg(target_arch = "x86_64")]
+            Ok(v) if v == "avx2" && !matches!(widest, Simd::Scalar) => Ok(Simd::Avx2),
+            #[cfg(target_arch = "x86_64")]
+            Ok(v) if v == "avx2" => Err(
+                "MAGPILE_SIMD=avx2, but this CPU lacks AVX2 or FMA; the scalar path is used".into(),
+            ),
+            Ok(v) => Err(format!(
+                "MAGPILE_SIMD=`{v}` is not one of `scalar`, `avx2`; the widest path of this CPU \
+                 is used"
+            )),
+            Err(std::env::VarError::NotUnicode(_)) => {
+                Err("MAGPILE_SIMD is not valid UTF-8; the widest path of this CPU is used".into())
             }
-        })
+        }
     }
 
     fn widest() -> Simd {
