@@ -490,3 +490,60 @@ fn every_instruction_set_gives_the_same_trajectory() {
         "the scalar path differs from the default path"
     );
 }
+
+/// One process per run directory: a live process's `lock` refuses a second run (exit 2, the
+/// directory untouched); a lock left by a process that no longer exists is taken over and
+/// removed at the end. A sweep runs its f values in the order given, and a run whose
+/// directory is locked is skipped, not failed.
+#[test]
+fn a_run_directory_is_locked_and_sweeps_keep_their_order() {
+    let run = |dir: &std::path::Path| {
+        magpile()
+            .args(["run", "--f", "0", "--insertions", "3", "--quiet"])
+            .args(["--param", "bottom_length_diameters=10", "--out"])
+            .arg(dir)
+            .output()
+            .unwrap()
+    };
+    let dir = tmp("locked");
+    // This test's own process is alive: the lock is held.
+    std::fs::write(dir.join("lock"), format!("{}\n", std::process::id())).unwrap();
+    let out = run(&dir);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("in use by process"), "{err}");
+    assert!(!dir.join("summary.json").exists() && !dir.join("counts.csv").exists());
+    // A process id above Linux's limit (2^22) has no /proc entry: a stale lock.
+    std::fs::write(dir.join("lock"), "4294967294\n").unwrap();
+    assert_ok(&run(&dir));
+    assert!(dir.join("summary.json").exists());
+    assert!(
+        !dir.join("lock").exists(),
+        "the lock is removed when the run ends"
+    );
+
+    let sweep = tmp("sweep-order");
+    let busy = sweep.join("f2_seta_seed1");
+    std::fs::create_dir_all(&busy).unwrap();
+    std::fs::write(busy.join("lock"), format!("{}\n", std::process::id())).unwrap();
+    let out = magpile()
+        .args(["sweep", "--f", "3,1,2", "--jobs", "1", "--insertions", "3"])
+        .args(["--param", "bottom_length_diameters=10", "--out"])
+        .arg(&sweep)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let log = String::from_utf8_lossy(&out.stderr);
+    let started: Vec<&str> = log.lines().filter(|l| l.ends_with(": started")).collect();
+    assert_eq!(
+        started,
+        [
+            "f3_seta_seed1: started",
+            "f1_seta_seed1: started",
+            "f2_seta_seed1: started"
+        ],
+        "{log}"
+    );
+    assert!(log.contains("f2_seta_seed1: skipped:"), "{log}");
+    assert!(!busy.join("summary.json").exists());
+}

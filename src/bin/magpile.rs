@@ -43,8 +43,10 @@ USAGE
   magpile                         quick default: set (a), f = 6, 1100 insertions (a few minutes)
   magpile run [OPTIONS]           one simulation (paper defaults: set a, f 0, 12000 insertions)
   magpile sweep --f 0,2,4 --sets a,b --seeds 1,2 --out DIR [--jobs N] [run options]
-                                  one run per combination, N at a time (default: all cores);
-                                  runs with a summary.json already in DIR are skipped
+                                  one run per combination, in the order given, N at a time
+                                  (default: all cores); runs with a summary.json already in
+                                  DIR are skipped, and so are runs another process is making
+                                  (two sweeps may share DIR)
   magpile report SWEEP_DIR [--out DIR]
                                   the paper's figures (SVG) and report.md from a sweep
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
@@ -57,8 +59,10 @@ RUN OPTIONS
   --insertions N      grains to insert, one every --interval steps             [12000]
   --interval N        steps between insertions                                  [3000]
   --seed S            random seed                                               [1]
-  --out DIR           write summary.json, config.txt, counts.csv, surface.csv,
-                      outflow.csv, avalanches.csv and final.txt into DIR
+  --out DIR           write summary.json (last, when the run is complete), config.txt,
+                      counts.csv, surface.csv, outflow.csv (appended as the run goes),
+                      avalanches.csv, final.txt and pile.svg into DIR; DIR/lock holds the
+                      running process's id (a second run into DIR is refused, exit 2)
   --sample-interval N steps between surface samples                             [500]
   --extra-steps N     steps to run after the last insertion                     [0]
   --param NAME=VALUE  set any model parameter of magpile::Config by name (SI units), e.g.
@@ -107,7 +111,7 @@ fn main() -> ExitCode {
             eprintln!("magpile: {m}\n(run `magpile help` for usage)");
             ExitCode::from(2)
         }
-        Err(Failure::Input(m)) => {
+        Err(Failure::Input(m) | Failure::Busy(m)) => {
             eprintln!("magpile: {m}");
             ExitCode::from(2)
         }
@@ -122,6 +126,8 @@ enum Failure {
     Usage(String),
     Input(String),
     Run(String),
+    /// The run directory is in use by another live process (its `lock` file).
+    Busy(String),
 }
 
 impl From<magpile::Error> for Failure {
@@ -144,6 +150,8 @@ struct RunOptions {
     checkpoint_every: u64,
     /// Steps between snapshots appended to `out/snapshots.dump` (0: none).
     snapshot_every: u64,
+    /// Leave a directory whose run is finished (has a summary.json) alone (sweeps).
+    skip_finished: bool,
 }
 
 fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
@@ -245,6 +253,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         quiet,
         checkpoint_every,
         snapshot_every,
+        skip_finished: false,
     }))
 }
 
@@ -444,6 +453,16 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
     }
+    // One process per run directory: held until this function returns.
+    let _lock = opts.out.as_deref().map(RunLock::take).transpose()?;
+    if let Some(dir) = opts.out.as_ref().filter(|_| opts.skip_finished) {
+        if dir.join("summary.json").exists() {
+            return Err(Failure::Busy(format!(
+                "{} was finished meanwhile by another process",
+                dir.display()
+            )));
+        }
+    }
     let checkpoint_path = opts
         .out
         .as_ref()
@@ -565,6 +584,72 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         }
     }
     Ok(())
+}
+
+/// `DIR/lock`: the id of the process that runs in DIR, so that two processes (two sweeps over
+/// one directory, or a `run` started twice) never write the same run. Removed when the run
+/// ends, however it ends, short of the process being killed; a lock left by a process that no
+/// longer exists (checked in /proc) is taken over.
+struct RunLock(PathBuf);
+
+impl RunLock {
+    fn take(dir: &std::path::Path) -> Result<RunLock, Failure> {
+        let path = dir.join("lock");
+        let me = std::process::id();
+        for _ in 0..2 {
+            match std::fs::OpenOptions::new()
+                .write(true)
+                .create_new(true)
+                .open(&path)
+            {
+                Ok(mut f) => {
+                    writeln!(f, "{me}").map_err(|e| {
+                        Failure::Run(format!("cannot write {}: {e}", path.display()))
+                    })?;
+                    return Ok(RunLock(path));
+                }
+                Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                    let holder = std::fs::read_to_string(&path)
+                        .ok()
+                        .and_then(|t| t.trim().parse::<u32>().ok());
+                    let alive = match holder {
+                        Some(pid) if std::path::Path::new("/proc/self").exists() => {
+                            std::path::Path::new(&format!("/proc/{pid}")).exists()
+                        }
+                        // No /proc to ask, or an unreadable lock: assume it is held.
+                        _ => true,
+                    };
+                    if alive {
+                        return Err(Failure::Busy(format!(
+                            "{} is in use by process {} ({}); if no magpile is running there, \
+                             delete the lock",
+                            dir.display(),
+                            holder.map_or("?".to_string(), |p| p.to_string()),
+                            path.display()
+                        )));
+                    }
+                    // Stale: its process is gone.
+                    let _ = std::fs::remove_file(&path);
+                }
+                Err(e) => {
+                    return Err(Failure::Run(format!(
+                        "cannot create {}: {e}",
+                        path.display()
+                    )))
+                }
+            }
+        }
+        Err(Failure::Busy(format!(
+            "{} is being taken by another process at the same moment",
+            path.display()
+        )))
+    }
+}
+
+impl Drop for RunLock {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_file(&self.0);
+    }
 }
 
 /// Appends the current state to a LAMMPS-style text dump (z = 0; box = the bottom and the
@@ -821,12 +906,15 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
                         .collect();
                 a.push(dir.display().to_string());
                 a.extend(passthrough.iter().cloned());
-                let opts = parse_run(&a)?.expect("run options");
+                let mut opts = parse_run(&a)?.expect("run options");
+                opts.skip_finished = true;
                 queue.push((name, dir, opts));
             }
         }
     }
     let total = queue.len();
+    // Run in the order given (the workers pop from the back).
+    queue.reverse();
     queue.retain(|(name, dir, _)| {
         let done = dir.join("summary.json").exists();
         if done {
@@ -844,13 +932,20 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             scope.spawn(|| loop {
-                let Some((name, _dir, opts)) = queue.lock().unwrap().pop() else {
+                let Some((name, dir, opts)) = queue.lock().unwrap().pop() else {
                     break;
                 };
+                // Another process (a second sweep over the same directory) may have finished
+                // it meanwhile.
+                if dir.join("summary.json").exists() {
+                    eprintln!("{name}: finished meanwhile by another process, skipped");
+                    continue;
+                }
                 let t = Instant::now();
                 eprintln!("{name}: started");
                 match execute(&opts, false) {
                     Ok(()) => eprintln!("{name}: done in {:.0} s", t.elapsed().as_secs_f64()),
+                    Err(Failure::Busy(m)) => eprintln!("{name}: skipped: {m}"),
                     Err(Failure::Run(m) | Failure::Usage(m) | Failure::Input(m)) => {
                         eprintln!("{name}: FAILED: {m}");
                         failures.lock().unwrap().push(name);
