@@ -207,6 +207,21 @@ fn pm(v: f64, e: f64, digits: usize) -> String {
     }
 }
 
+/// `pm` with `digits` decimals for a value of ordinary size, and in scientific notation with
+/// three significant digits when |v| < 0.01 (a stretched-exponential scale x0 can be 1e-6
+/// when γ is small; fixed decimals would print it as "0.000 ± 0.000").
+fn pm_scale(v: f64, e: f64, digits: usize) -> String {
+    if v.is_finite() && v != 0.0 && v.abs() < 0.01 {
+        if e.is_finite() {
+            format!("{v:.2e} ± {e:.2e}")
+        } else {
+            format!("{v:.2e}")
+        }
+    } else {
+        pm(v, e, digits)
+    }
+}
+
 fn write(path: PathBuf, text: &str) -> Result<(), String> {
     std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
@@ -586,11 +601,11 @@ pub fn report(sweep_dir: &Path, out: &Path, command: &str) -> Result<(), String>
             sfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             sfit.as_ref()
-                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 3)),
+                .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 3)),
             tfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             tfit.as_ref()
-                .map_or("n/a".into(), |x| pm(x.x0, x.x0_error, 4)),
+                .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 4)),
             exponent.map_or("n/a".into(), |(s, e)| pm(s, e, 2)),
         );
         let pts = |h: &magpile::measure::statistics::Histogram| -> Vec<(f64, f64, f64)> {
