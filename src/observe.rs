@@ -246,6 +246,32 @@ impl PileObserver {
         events: &[MeasuredOutflow],
         outflow_seen: u64,
     ) -> Result<PileObserver> {
+        Self::replay_keeping(options, dt, counts, samples, events, outflow_seen, true)
+    }
+
+    /// As [`PileObserver::replay`], but the records are not kept (the observer is as after
+    /// [`Analysis::take_series`] and [`PileObserver::take_outflow_events`]), so that resuming
+    /// a long run does not hold its records twice: for a caller that keeps them on disk.
+    pub fn replay_streamed(
+        options: ObserverOptions,
+        dt: f64,
+        counts: &[(u64, u64)],
+        samples: &[SurfaceSample],
+        events: &[MeasuredOutflow],
+        outflow_seen: u64,
+    ) -> Result<PileObserver> {
+        Self::replay_keeping(options, dt, counts, samples, events, outflow_seen, false)
+    }
+
+    fn replay_keeping(
+        options: ObserverOptions,
+        dt: f64,
+        counts: &[(u64, u64)],
+        samples: &[SurfaceSample],
+        events: &[MeasuredOutflow],
+        outflow_seen: u64,
+        keep: bool,
+    ) -> Result<PileObserver> {
         let mut obs = PileObserver::new(options, dt, true)?;
         let bad =
             |e: crate::measure::avalanches::AvalancheError| Error::InvalidArgument(e.to_string());
@@ -260,11 +286,18 @@ impl PileObserver {
                 obs.analysis.record_surface(samples[s]);
                 s += 1;
             }
+            if !keep && obs.analysis.counts().len() >= 4096 {
+                let _ = obs.analysis.take_series();
+            }
         }
         for ev in &events[e..] {
             obs.analysis.record_outflow(*ev).map_err(bad)?;
         }
-        obs.outflow_events = events.to_vec();
+        if keep {
+            obs.outflow_events = events.to_vec();
+        } else {
+            let _ = obs.analysis.take_series();
+        }
         obs.surface_failures = (counts.len() - samples.len().min(counts.len())) as u64;
         obs.outflow_seen = outflow_seen;
         Ok(obs)

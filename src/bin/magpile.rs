@@ -803,7 +803,8 @@ fn load_run_checkpoint(
     }
     let (series, data) = RunSeries::resume(dir, marks)
         .map_err(|e| fail(format!("cannot resume its time series: {e}")))?;
-    let mut observer = PileObserver::replay(
+    // The records stay on disk; the observer keeps only what comes after the checkpoint.
+    let observer = PileObserver::replay_streamed(
         options,
         world.config().time_step,
         &data.counts,
@@ -813,9 +814,6 @@ fn load_run_checkpoint(
     )
     .map_err(m)?;
     drop(data);
-    // Only what comes after the checkpoint is kept in memory from here on.
-    let _ = observer.analysis_mut().take_series();
-    let _ = observer.take_outflow_events();
     Ok(Resumed {
         world,
         observer,
