@@ -5,8 +5,15 @@ parameters in the JSON file named by $PEERS_PARAMS. The contact law is collision
 paper's geometry needs beyond stock LAMMPS is done here:
 
 * sticky bottom: after every step (fix python/invoke end_of_step) a mobile grain that touches
-  the segment {0 <= x <= L, y = 0} becomes type 2 and is stopped; type-2 grains get zero force
-  and torque after every force evaluation (post_force) and never move again. They still push.
+  the segment {0 <= x <= L, y = 0} becomes type 2 and is stopped (velocity, spin, force and
+  torque set to 0, so the next step's first half kick leaves it where it is); nve/sphere
+  integrates only the dynamic group of type-1 grains, so a type-2 grain never moves again
+  (post_force also zeroes its force and torque). They still push and, at f > 0, attract.
+  (Before 2026-12-15 nve/sphere integrated every grain and only post_force zeroed the frozen
+  ones; fix python/invoke has no setup hook, so the first half kick of every run, one per
+  insertion, used the setup forces and moved each frozen grain by dt^2 F / 2m: ~1e-3 um per
+  run under a loaded pile, a few um over 600 insertions, as large as the contact overlaps at
+  the base. The f = 0 references predate this change.)
 * fired insertion every 3000 steps, as magpile does it (src/insertion.rs): diameter the mean of
   4 uniform draws in [0.7, 0.9] mm, centre at x = d/2 + U[0, d] from the wall, one mean diameter
   above the support height y* of its column, moving down at sqrt(0.5^2 - 2 g D) so that it hits
@@ -81,7 +88,9 @@ thermo_modify   lost ignore
 {PAIR}
 fix             left all wall/gran granular hertz {P['kn']!r} {P['etaw']!r} tangential linear_nohistory {P['xgt']!r} {P['muw']!r} damping viscoelastic xplane 0.0 NULL
 fix             grav all gravity {P['g']!r} vector 0 -1 0
-fix             nve all nve/sphere
+variable        mobile atom "type == 1"
+group           mobile dynamic all var mobile
+fix             nve mobile nve/sphere
 fix             plane all enforce2d
 timestep        {P['dt']!r}
 thermo          0
@@ -176,7 +185,8 @@ def post_force(ptr, vflag):
             if not np.array_equal(ids0, ids):
                 raise RuntimeError("local atom order changed inside a run")
             r = get("radius")[:n]
-            get("omega")[:n, 2] -= 0.5 * P["dt"] * tau0 / (0.4 * get("rmass")[:n] * r * r)
+            kick = 0.5 * P["dt"] * tau0 / (0.4 * get("rmass")[:n] * r * r)
+            get("omega")[:n, 2] -= np.where(frozen, 0.0, kick)  # frozen: not integrated
         if PAIRS.check:
             PAIRS.check = False
             free = PAIRS.free(x, np.array(get("radius")[:n]), n) & ~frozen
@@ -202,6 +212,10 @@ def end_of_step(ptr):
     frozen = t == 2
     get("v")[:n][frozen] = 0.0
     get("omega")[:n][frozen] = 0.0
+    # the next step's first half kick uses these (a grain frozen now was not zeroed in this
+    # step's post_force); later steps skip frozen grains (nve/sphere on group mobile)
+    get("f")[:n][frozen] = 0.0
+    get("torque")[:n][frozen] = 0.0
 
 
 import __main__  # noqa: E402
