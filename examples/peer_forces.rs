@@ -1,0 +1,68 @@
+//! The dipole forces magpile's engine puts on a fixed configuration, for a grain-by-grain
+//! comparison with a peer (`ctests/peers/lammps/forces.py`, docs/peers.md benchmark 4):
+//!
+//! ```text
+//! cargo run --release --example peer_forces -- STATE [F] > magpile_forces.txt
+//! ```
+//!
+//! STATE holds "x y r [frozen]" lines (m; `#` lines skipped), e.g. a committed final snapshot
+//! `ctests/peers/reference/pile_a_lammps-gs-f6_final.txt`; without the fourth column a grain
+//! counts as frozen when it touches the sticky bottom (y − r ≤ 1 µm, 0 ≤ x ≤ L). The world is
+//! the paper's set (a) at force ratio F (default 6) with gravity off, every grain at rest;
+//! after one step, forces(F) − forces(0) is the dipole force alone (the contact forces of the
+//! two worlds are the same to the bit). Prints "fx fy" (N) per grain, in the file's order.
+
+use magpile::{Config, PaperSet, ParticleState, World};
+
+fn main() {
+    let args: Vec<String> = std::env::args().collect();
+    let Some(path) = args.get(1) else {
+        eprintln!("usage: peer_forces STATE [F]");
+        std::process::exit(2);
+    };
+    let f: f64 = args.get(2).map_or(6.0, |s| s.parse().expect("F: a number"));
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let bottom = Config::default().bottom_length_diameters * Config::default().mean_diameter();
+    let grains: Vec<ParticleState> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .enumerate()
+        .map(|(k, l)| {
+            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
+            let frozen = match v.get(3) {
+                Some(&flag) => flag != 0.0,
+                None => v[1] - v[2] <= 1e-6 && (0.0..=bottom).contains(&v[0]),
+            };
+            ParticleState {
+                id: k as u64,
+                x: v[0],
+                y: v[1],
+                vx: 0.0,
+                vy: 0.0,
+                omega: 0.0,
+                diameter: 2.0 * v[2],
+                fx: 0.0,
+                fy: 0.0,
+                frozen,
+            }
+        })
+        .collect();
+    let forces = |ratio: f64| {
+        let mut c = Config::paper(PaperSet::A, ratio);
+        c.gravity = 0.0;
+        c.insertion_count = 0;
+        c.removal = false;
+        let mut w = World::from_snapshot(c, &grains).unwrap();
+        w.step(1).unwrap();
+        let (fx, fy) = w.forces();
+        let mut out = vec![(0.0, 0.0); grains.len()];
+        for (i, &id) in w.ids().iter().enumerate() {
+            out[id as usize] = (fx[i], fy[i]);
+        }
+        out
+    };
+    let (with, without) = (forces(f), forces(0.0));
+    for (a, b) in with.iter().zip(&without) {
+        println!("{:.17e} {:.17e}", a.0 - b.0, a.1 - b.1);
+    }
+}
