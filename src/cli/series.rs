@@ -180,7 +180,7 @@ fn read_checked(
     }
     if expect.is_some_and(|h| h != hash.value()) {
         return Err(format!(
-            "{} does not hold what it held at the checkpoint (its first {upto} bytes changed)",
+            "{} does not hold what was written to it (its first {upto} bytes changed)",
             path.display()
         ));
     }
@@ -272,11 +272,14 @@ impl RunSeries {
         ])
     }
 
-    /// Reads back the count series written so far (after putting it on disk).
+    /// Reads back the count series written so far (after putting it on disk), checking that
+    /// the file holds what was written.
     pub fn read_counts(&mut self) -> Result<Vec<(u64, u64)>, String> {
         let mark = self.counts.mark()?;
         let mut counts = Vec::new();
-        read_checked(&self.dir, COUNTS, mark.len, None, |t| {
+        // Checked against the hash of what this process wrote: a file changed under a running
+        // run is refused, not summarised.
+        read_checked(&self.dir, COUNTS, mark.len, Some(mark.hash), |t| {
             let [s, n] = fields(t)?;
             counts.push((num(s)?, num(n)?));
             Ok(())
@@ -285,14 +288,15 @@ impl RunSeries {
     }
 
     /// Reads back the surface samples written so far from step `from_step` on (after putting
-    /// them on disk), and the last sample of all.
+    /// them on disk, checking that the file holds what was written), and the last sample of
+    /// all.
     pub fn read_surface_from(
         &mut self,
         from_step: u64,
     ) -> Result<(Vec<SurfaceSample>, Option<SurfaceSample>), String> {
         let mark = self.surface.mark()?;
         let (mut kept, mut last) = (Vec::new(), None);
-        read_checked(&self.dir, SURFACE, mark.len, None, |t| {
+        read_checked(&self.dir, SURFACE, mark.len, Some(mark.hash), |t| {
             let sample = surface_sample(t)?;
             if sample.step >= from_step {
                 kept.push(sample);
