@@ -286,19 +286,24 @@ pub struct PairGroup {
 #[derive(Clone, Debug, Default)]
 pub struct StripLayout {
     /// Sorted position → grain index.
-    pub order: Vec<u32>,
+    order: Vec<u32>,
     /// Partners of sorted position k: `ranges[k * RANGES + r]` = [lo, hi) for r < RANGES,
     /// all above k.
-    pub ranges: Vec<[u32; 2]>,
+    ranges: Vec<[u32; 2]>,
     /// The ranges cut into groups of [`GROUP_LANES`] sorted positions from each range's
     /// start (the last group of a range partly used), in the order of k and of its ranges.
     /// (Groups aligned to multiples of `GROUP_LANES`, so that one grain's vector stores and
     /// the next grain's loads of the same partners hit the same addresses, measured 12 %
     /// slower over the whole step than these: their front padding costs more lanes than the
     /// store-to-load forwarding saves.)
-    pub groups: Vec<PairGroup>,
-    /// The groups of sorted position k are `group_start[k]..group_start[k + 1]`.
-    pub group_start: Vec<u32>,
+    ///
+    /// Invariant, checked by every build and relied on by the kernels' unchecked loads: every
+    /// group has `start + lanes ≤ n`, `1 ≤ lanes ≤ GROUP_LANES`. The fields are private to
+    /// this module so that nothing else can break it.
+    groups: Vec<PairGroup>,
+    /// The groups of sorted position k are `group_start[k]..group_start[k + 1]`
+    /// (`n + 1` entries, the last one `groups.len()`).
+    group_start: Vec<u32>,
     x_ref: Vec<f64>,
     y_ref: Vec<f64>,
     reach: f64,
@@ -312,6 +317,22 @@ pub struct StripLayout {
 }
 
 impl StripLayout {
+    /// Sorted position → grain index.
+    pub fn order(&self) -> &[u32] {
+        &self.order
+    }
+
+    /// The candidate groups, in the order of the sorted positions (see the field's invariant:
+    /// every group lies within the `n` sorted positions and has 1 to [`GROUP_LANES`] lanes).
+    pub fn groups(&self) -> &[PairGroup] {
+        &self.groups
+    }
+
+    /// The groups of sorted position k are `groups()[group_start()[k]..group_start()[k + 1]]`.
+    pub fn group_start(&self) -> &[u32] {
+        &self.group_start
+    }
+
     /// Forces a rebuild at the next [`StripLayout::update`] (grains added or removed).
     pub fn invalidate(&mut self) {
         self.valid = false;
@@ -435,6 +456,12 @@ impl StripLayout {
                 self.group_start.push(self.groups.len() as u32);
             }
         }
+        // The invariant the kernels' unchecked loads rely on (true by construction: every
+        // range lies in k + 1..n or is empty); checked here once per build, not per step.
+        assert!(self.group_start.len() == n + 1);
+        assert!(self.groups.iter().all(|g| {
+            g.lanes >= 1 && g.lanes as usize <= GROUP_LANES && (g.start + g.lanes) as usize <= n
+        }));
     }
 
     /// Saves the layout for a checkpoint: the reference positions and reach it was built

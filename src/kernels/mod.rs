@@ -68,20 +68,17 @@ fn dipole_forces_with(
     fx: &mut [f64],
     fy: &mut [f64],
 ) {
-    let n = layout.order.len();
+    let n = layout.order().len();
     assert!(x.len() == n && y.len() == n && q.len() == n && fx.len() == n && fy.len() == n);
-    // Every group's LANES positions lie within the padded scratch (which makes the unchecked
-    // loads of the pass sound), and every grain has its groups.
-    assert!(layout
-        .groups
-        .iter()
-        .all(|g| (g.start as usize) < n && g.lanes as usize <= LANES));
-    assert!(layout.group_start.len() == n + 1);
-    assert!(layout.group_start.last() == Some(&(layout.groups.len() as u32)));
+    // Every group lies within the n sorted positions (the layout's invariant, checked at each
+    // of its builds), so its LANES positions lie within the padded scratch: that makes the
+    // unchecked loads of the pass sound. Every grain has its groups.
+    assert!(layout.group_start().len() == n + 1);
+    assert!(layout.group_start().last() == Some(&(layout.groups().len() as u32)));
     // Padding: far beyond any cutoff, with no moment (and masked out by index anyway).
     let fill = |v: &mut Vec<f64>, src: &[f64], pad: f64| {
         v.clear();
-        v.extend(layout.order.iter().map(|&i| src[i as usize]));
+        v.extend(layout.order().iter().map(|&i| src[i as usize]));
         v.resize(n + LANES, pad);
     };
     fill(&mut s.x, x, 1.0);
@@ -94,7 +91,7 @@ fn dipole_forces_with(
     // Every grain's sums are overwritten by the pass: sized, not cleared.
     s.own.resize(n, [0.0; 2 * LANES]);
     simd.dipole_pass(layout, s, cut2);
-    for (k, &i) in layout.order.iter().enumerate() {
+    for (k, &i) in layout.order().iter().enumerate() {
         fx[i as usize] += s.fx[k];
         fy[i as usize] += s.fy[k];
     }
@@ -102,22 +99,22 @@ fn dipole_forces_with(
 
 /// The pair loop over the layout's groups: the scalar path, and the reference that the
 /// intrinsics of `x86.rs` reproduce lane by lane. `s` holds the sorted, padded copies (length
-/// n + LANES) and every group lies within them (checked by the caller).
+/// n + LANES) and every group lies within them (the layout's invariant).
 fn dipole_pass_generic(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
-    let n = layout.order.len();
+    let n = layout.order().len();
     let (xs, ys, qs) = (&s.x[..n + LANES], &s.y[..n + LANES], &s.q[..n + LANES]);
     let (fxs, fys) = (&mut s.fx[..n + LANES], &mut s.fy[..n + LANES]);
     let own = &mut s.own[..n];
-    let starts = &layout.group_start[..n + 1];
+    let starts = &layout.group_start()[..n + 1];
     for k in 0..n {
         let (xk, yk, qk) = (xs[k], ys[k], qs[k]);
         // Own-force partial sums: x in lanes 0..LANES, y in LANES..2 LANES (one array, so
         // that the compiler keeps each half in one vector register).
         let mut sums = [0.0f64; 2 * LANES];
-        for g in &layout.groups[starts[k] as usize..starts[k + 1] as usize] {
+        for g in &layout.groups()[starts[k] as usize..starts[k + 1] as usize] {
             let c = g.start as usize;
-            // SAFETY: c + LANES <= n + LANES = the scratch lengths (c < n, checked by the
-            // caller for every group).
+            // SAFETY: c + LANES <= n + LANES = the scratch lengths (c < n: the layout's
+            // invariant, checked at each of its builds).
             let (xj, yj, qj, fxj, fyj) = unsafe {
                 (
                     &*(xs.as_ptr().add(c) as *const [f64; LANES]),

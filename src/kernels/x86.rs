@@ -16,10 +16,10 @@ use super::{DipoleScratch, StripLayout, LANES};
 /// fy of length n + LANES and the own sums of length n, and the layout a group range per
 /// grain: what the pointer arithmetic of the passes relies on.
 fn checked_len(layout: &StripLayout, s: &DipoleScratch) -> usize {
-    let n = layout.order.len();
+    let n = layout.order().len();
     assert!(s.x.len() >= n + LANES && s.y.len() >= n + LANES && s.q.len() >= n + LANES);
     assert!(s.fx.len() >= n + LANES && s.fy.len() >= n + LANES && s.own.len() >= n);
-    assert!(layout.group_start.len() == n + 1);
+    assert!(layout.group_start().len() == n + 1);
     n
 }
 
@@ -27,7 +27,7 @@ fn checked_len(layout: &StripLayout, s: &DipoleScratch) -> usize {
 ///
 /// # Safety
 /// The CPU must have AVX-512F and FMA; every group of `layout` must lie within the scratch
-/// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
+/// (`start < n`, `lanes ≤ 8`): the invariant of `StripLayout`, checked at each of its builds.
 #[target_feature(enable = "avx512f,fma")]
 pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
     let n = checked_len(layout, s);
@@ -49,8 +49,8 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
             _mm512_set1_pd(*qs.add(k)),
         );
         let (mut sx, mut sy) = (_mm512_setzero_pd(), _mm512_setzero_pd());
-        let groups = layout.group_start[k] as usize..layout.group_start[k + 1] as usize;
-        for g in &layout.groups[groups] {
+        let groups = layout.group_start()[k] as usize..layout.group_start()[k + 1] as usize;
+        for g in &layout.groups()[groups] {
             let c = g.start as usize;
             // The used lanes 0..lanes (lanes ≤ 8).
             let used: __mmask8 = ((1u32 << g.lanes) - 1) as __mmask8;
@@ -90,7 +90,7 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA; every group of `layout` must lie within the scratch
-/// (`start < n`, `lanes ≤ 8`), which `dipole_forces_with` checks.
+/// (`start < n`, `lanes ≤ 8`): the invariant of `StripLayout`, checked at each of its builds.
 #[target_feature(enable = "avx2,fma")]
 pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratch, cut2: f64) {
     let n = checked_len(layout, s);
@@ -116,8 +116,8 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
             _mm256_set1_pd(*qs.add(k)),
         );
         let mut sums = [_mm256_setzero_pd(); 4];
-        let groups = layout.group_start[k] as usize..layout.group_start[k + 1] as usize;
-        for g in &layout.groups[groups] {
+        let groups = layout.group_start()[k] as usize..layout.group_start()[k + 1] as usize;
+        for g in &layout.groups()[groups] {
             let c = g.start as usize;
             let lanes = _mm256_set1_pd(g.lanes as f64);
             let mut dx = [_mm256_setzero_pd(); 2];
