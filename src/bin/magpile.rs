@@ -152,6 +152,9 @@ struct RunOptions {
     snapshot_every: u64,
     /// Leave a directory whose run is finished (has a summary.json) alone (sweeps).
     skip_finished: bool,
+    /// Other runs share this process at the same time (a sweep with several jobs): the peak
+    /// memory in the summary is then the process's, not this run's.
+    shared_process: bool,
 }
 
 fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
@@ -254,6 +257,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         checkpoint_every,
         snapshot_every,
         skip_finished: false,
+        shared_process: false,
     }))
 }
 
@@ -417,6 +421,14 @@ fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
 }
 
 /// Peak resident memory of this process (MiB), from Linux's VmHWM; `None` elsewhere.
+/// Resets the process's peak resident memory to its current size (Linux ≥ 4.0:
+/// `/proc/self/clear_refs`), so that the next [`peak_rss_mib`] measures what follows.
+fn reset_peak_rss() -> bool {
+    std::fs::write("/proc/self/clear_refs", "5").is_ok()
+}
+
+/// Peak resident memory of the process (MiB): VmHWM, since the start or the last
+/// [`reset_peak_rss`].
 fn peak_rss_mib() -> Option<f64> {
     let status = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -445,6 +457,9 @@ fn run(args: &[String]) -> Result<(), Failure> {
 fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let cfg = opts.cfg.clone();
     let total_steps = cfg.insertion_count * cfg.insertion_interval + opts.extra_steps;
+    // This run's own peak memory, unless other runs share the process right now (a sweep
+    // with several jobs; a sweep with one job runs one after the other).
+    let peak_is_this_runs = !opts.shared_process && reset_peak_rss();
     let observer_options = ObserverOptions {
         sample_interval: opts.sample_interval,
         ..ObserverOptions::default()
@@ -569,7 +584,15 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let wall = wall_before + started.elapsed().as_secs_f64();
     observer.analysis_mut().finish();
     let measured = SeriesResults::of(&mut observer, series.as_mut())?;
-    let summary = Summary::new(opts, &world, &observer, &measured, wall, particle_steps);
+    let summary = Summary::new(
+        opts,
+        &world,
+        &observer,
+        &measured,
+        wall,
+        particle_steps,
+        peak_is_this_runs,
+    );
     if print {
         summary.print();
     }
@@ -906,6 +929,7 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
                 a.extend(passthrough.iter().cloned());
                 let mut opts = parse_run(&a)?.expect("run options");
                 opts.skip_finished = true;
+                opts.shared_process = jobs > 1;
                 queue.push((name, dir, opts));
             }
         }
@@ -1110,6 +1134,7 @@ impl Summary {
         series: &SeriesResults,
         wall: f64,
         particle_steps: f64,
+        peak_is_this_runs: bool,
     ) -> Summary {
         let nan = Estimate {
             value: f64::NAN,
@@ -1220,6 +1245,17 @@ impl Summary {
             (
                 "peak_rss_mib".into(),
                 peak_rss_mib().map_or(Json::Null, Json::Num),
+            ),
+            (
+                "peak_rss_scope".into(),
+                Json::Str(
+                    if peak_is_this_runs {
+                        "this run"
+                    } else {
+                        "the process (other runs shared it, or it could not be reset)"
+                    }
+                    .into(),
+                ),
             ),
             (
                 "magpile_version".into(),
