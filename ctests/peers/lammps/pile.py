@@ -13,7 +13,8 @@ paper's geometry needs beyond stock LAMMPS is done here:
   ones; fix python/invoke has no setup hook, so the first half kick of every run, one per
   insertion, used the setup forces and moved each frozen grain by dt^2 F / 2m: ~1e-3 um per
   run under a loaded pile, a few um over 600 insertions, as large as the contact overlaps at
-  the base. The f = 0 references predate this change.)
+  the base. The f = 0 references were made before this change and re-made after it the same
+  day; docs/peers.md, benchmark 4.)
 * fired insertion every 3000 steps, as magpile does it (src/insertion.rs): diameter the mean of
   4 uniform draws in [0.7, 0.9] mm, centre at x = d/2 + U[0, d] from the wall, one mean diameter
   above the support height y* of its column, moving down at sqrt(0.5^2 - 2 g D) so that it hits
