@@ -238,6 +238,11 @@ impl PileObserver {
     /// the count and the surface sample. The result measures exactly what the original did
     /// (used to resume a checkpointed run). `outflow_seen` is the world's `outflow_total()` at
     /// the time of the records.
+    ///
+    /// `keep_records`: keep the records in the observer, as the original had them; `false`
+    /// leaves it as after [`Analysis::take_series`] and [`PileObserver::take_outflow_events`]
+    /// (its avalanche detection is the same), for a caller that keeps the records on disk, so
+    /// that resuming a long run does not hold them twice.
     pub fn replay(
         options: ObserverOptions,
         dt: f64,
@@ -245,32 +250,7 @@ impl PileObserver {
         samples: &[SurfaceSample],
         events: &[MeasuredOutflow],
         outflow_seen: u64,
-    ) -> Result<PileObserver> {
-        Self::replay_keeping(options, dt, counts, samples, events, outflow_seen, true)
-    }
-
-    /// As [`PileObserver::replay`], but the records are not kept (the observer is as after
-    /// [`Analysis::take_series`] and [`PileObserver::take_outflow_events`]), so that resuming
-    /// a long run does not hold its records twice: for a caller that keeps them on disk.
-    pub fn replay_streamed(
-        options: ObserverOptions,
-        dt: f64,
-        counts: &[(u64, u64)],
-        samples: &[SurfaceSample],
-        events: &[MeasuredOutflow],
-        outflow_seen: u64,
-    ) -> Result<PileObserver> {
-        Self::replay_keeping(options, dt, counts, samples, events, outflow_seen, false)
-    }
-
-    fn replay_keeping(
-        options: ObserverOptions,
-        dt: f64,
-        counts: &[(u64, u64)],
-        samples: &[SurfaceSample],
-        events: &[MeasuredOutflow],
-        outflow_seen: u64,
-        keep: bool,
+        keep_records: bool,
     ) -> Result<PileObserver> {
         let mut obs = PileObserver::new(options, dt, true)?;
         let bad =
@@ -286,14 +266,14 @@ impl PileObserver {
                 obs.analysis.record_surface(samples[s]);
                 s += 1;
             }
-            if !keep && obs.analysis.counts().len() >= 4096 {
+            if !keep_records && obs.analysis.counts().len() >= 4096 {
                 let _ = obs.analysis.take_series();
             }
         }
         for ev in &events[e..] {
             obs.analysis.record_outflow(*ev).map_err(bad)?;
         }
-        if keep {
+        if keep_records {
             obs.outflow_events = events.to_vec();
         } else {
             let _ = obs.analysis.take_series();

@@ -827,13 +827,14 @@ fn load_run_checkpoint(
     let (series, data) = RunSeries::resume(dir, marks)
         .map_err(|e| fail(format!("cannot resume its time series: {e}")))?;
     // The records stay on disk; the observer keeps only what comes after the checkpoint.
-    let observer = PileObserver::replay_streamed(
+    let observer = PileObserver::replay(
         options,
         world.config().time_step,
         &data.counts,
         &data.surface,
         &data.outflow,
         world.outflow_total(),
+        false,
     )
     .map_err(m)?;
     drop(data);
