@@ -313,6 +313,75 @@ fn run_writes_a_summary_and_its_data() {
         row("tower_run")
     );
     assert!(report.contains("left out of every fit and figure below: tower_run."));
+
+    // Several sweep folders make one report: each folder's runs appear once, a symbolic link
+    // to a run already given counts once, and two different runs of one name are refused.
+    let second = tmp("report-second");
+    std::fs::create_dir_all(second.join("other_run")).unwrap();
+    for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
+        std::fs::copy(dir.join(f), second.join("other_run").join(f)).unwrap();
+    }
+    std::os::unix::fs::symlink(sweep.join("heap_run"), second.join("heap_run")).unwrap();
+    let both = second.join("both");
+    let out = magpile()
+        .arg("report")
+        .arg(&sweep)
+        .arg(&second)
+        .arg("--out")
+        .arg(&both)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let report = std::fs::read_to_string(both.join("report.md")).unwrap();
+    for name in ["heap_run", "tower_run", "other_run"] {
+        let rows = report
+            .lines()
+            .filter(|l| l.starts_with(&format!("| {name} |")))
+            .count();
+        assert_eq!(rows, 1, "{name}:\n{report}");
+    }
+    assert!(report.contains("from 3 runs in"), "{report}");
+    // Without --out, several folders have no obvious place for the report.
+    let out = magpile()
+        .arg("report")
+        .arg(&sweep)
+        .arg(&second)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("needs --out"));
+    // A different run under a name already taken.
+    std::fs::remove_file(second.join("heap_run")).unwrap();
+    std::fs::create_dir_all(second.join("heap_run")).unwrap();
+    for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
+        std::fs::copy(dir.join(f), second.join("heap_run").join(f)).unwrap();
+    }
+    let out = magpile()
+        .arg("report")
+        .arg(&sweep)
+        .arg(&second)
+        .arg("--out")
+        .arg(&both)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("two different runs are named heap_run"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+#[test]
+fn every_command_answers_help() {
+    for command in ["run", "sweep", "report", "surface"] {
+        for flag in ["--help", "-h"] {
+            let out = magpile().args([command, flag]).output().unwrap();
+            assert_ok(&out);
+            let text = String::from_utf8_lossy(&out.stdout);
+            assert!(text.contains("USAGE"), "{command} {flag}: {text}");
+        }
+    }
 }
 
 #[test]

@@ -47,8 +47,10 @@ USAGE
                                   (default: all cores); runs with a summary.json already in
                                   DIR are skipped, and so are runs another process is making
                                   (two sweeps may share DIR)
-  magpile report SWEEP_DIR [--out DIR]
-                                  the paper's figures (SVG) and report.md from a sweep
+  magpile report SWEEP_DIR... [--out DIR]
+                                  the paper's figures (SVG) and report.md from one sweep
+                                  folder or several (a run in two folders is an error;
+                                  several folders need --out)
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -91,6 +93,14 @@ fn main() -> ExitCode {
     }
     let result = match args.first().map(String::as_str) {
         None => quick_default(),
+        // `magpile COMMAND --help` (or -h) anywhere among a command's arguments: the usage,
+        // which covers every command, instead of an "unknown option" error.
+        Some("run" | "surface" | "sweep" | "report")
+            if args[1..].iter().any(|a| a == "--help" || a == "-h") =>
+        {
+            print!("{USAGE}");
+            Ok(())
+        }
         Some("run") => run(&args[1..]),
         Some("surface") => surface(&args[1..]),
         Some("sweep") => sweep(&args[1..]),
@@ -852,7 +862,7 @@ fn load_run_checkpoint(
 
 fn report_command(args: &[String]) -> Result<(), Failure> {
     let mut out = None;
-    let mut dir = None;
+    let mut dirs = Vec::new();
     let mut it = args.iter();
     while let Some(a) = it.next() {
         match a.as_str() {
@@ -862,14 +872,32 @@ fn report_command(args: &[String]) -> Result<(), Failure> {
                         Failure::Usage("--out needs a value".into())
                     })?))
             }
-            d if !d.starts_with("--") && dir.is_none() => dir = Some(PathBuf::from(d)),
+            d if !d.starts_with("--") => dirs.push(PathBuf::from(d)),
             other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
         }
     }
-    let dir = dir.ok_or_else(|| Failure::Usage("report needs the sweep folder".into()))?;
-    let out = out.unwrap_or_else(|| dir.join("report"));
-    let command = format!("magpile report {} --out {}", dir.display(), out.display());
-    report::report(&dir, &out, &command).map_err(Failure::Input)?;
+    if dirs.is_empty() {
+        return Err(Failure::Usage(
+            "report needs the sweep folder (or several)".into(),
+        ));
+    }
+    // One folder: the report goes into it by default. Several: say where.
+    let out = match (out, dirs.as_slice()) {
+        (Some(out), _) => out,
+        (None, [dir]) => dir.join("report"),
+        (None, _) => {
+            return Err(Failure::Usage(
+                "a report of several sweep folders needs --out DIR".into(),
+            ))
+        }
+    };
+    let listed: Vec<String> = dirs.iter().map(|d| d.display().to_string()).collect();
+    let command = format!(
+        "magpile report {} --out {}",
+        listed.join(" "),
+        out.display()
+    );
+    report::report(&dirs, &out, &command).map_err(Failure::Input)?;
     println!("report in {}", out.join("report.md").display());
     Ok(())
 }
