@@ -133,6 +133,50 @@ pub fn load_runs(dir: &Path) -> Vec<Run> {
     runs
 }
 
+/// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending) first falls through 0.75,
+/// halfway from s ∝ τ (slope 1) to s ∝ τ² (slope ½), linearly interpolated between the two
+/// bracketing f; or why there is none.
+fn transition_by_slope(slopes: &[(f64, f64)]) -> String {
+    const HALFWAY: f64 = 0.75;
+    for w in slopes.windows(2) {
+        let ((f1, s1), (f2, s2)) = (w[0], w[1]);
+        if s1 >= HALFWAY && s2 < HALFWAY {
+            let fc = f1 + (f2 - f1) * (s1 - HALFWAY) / (s1 - s2);
+            return format!(
+                "≈ {fc:.1}: the slope falls through 0.75 (halfway from s ∝ τ to s ∝ τ²) between \
+                 f = {f1} ({s1:.2}) and f = {f2} ({s2:.2}), linear interpolation"
+            );
+        }
+    }
+    match (slopes.first(), slopes.last()) {
+        (Some(&(_, first)), Some(&(f_last, last))) if last >= HALFWAY => format!(
+            "above the largest f run: the slope never falls through 0.75 (halfway from s ∝ τ to \
+             s ∝ τ²); it goes from {first:.2} to {last:.2} at f = {f_last}"
+        ),
+        (Some(&(f0, first)), _) if first < HALFWAY => {
+            format!("below the smallest f run: the slope is already {first:.2} at f = {f0}")
+        }
+        _ => "n/a (no slope)".into(),
+    }
+}
+
+/// Where the size distribution changes form: the largest drop of the stretched-exponential
+/// γ between consecutive f (per f, ascending), or n/a with fewer than two fits.
+fn transition_by_size_gamma(gammas: &[(f64, f64)]) -> String {
+    let drop = gammas
+        .windows(2)
+        .map(|w| (w[0], w[1], w[0].1 - w[1].1))
+        .max_by(|a, b| a.2.total_cmp(&b.2));
+    match drop {
+        Some(((f1, g1), (f2, g2), d)) if d > 0.0 => format!(
+            "between f = {f1} and f = {f2}: the largest drop of the size fit's γ ({g1:.2} → \
+             {g2:.2}); a small γ means no characteristic size"
+        ),
+        Some(_) => "n/a: the size fit's γ never drops".into(),
+        None => "n/a (fewer than two size fits)".into(),
+    }
+}
+
 /// Weighted (1/σ²) least-squares line: (intercept, slope, slope error, intercept error).
 /// Points without a finite positive error get the mean error.
 fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
@@ -607,6 +651,9 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         series: Vec::new(),
     };
     let mut gamma0 = None;
+    // Per f (ascending): the log-log slope of ⟨τ⟩(s) and the size fit's γ, for f_c below.
+    let mut slopes: Vec<(f64, f64)> = Vec::new();
+    let mut size_gammas: Vec<(f64, f64)> = Vec::new();
     for (k, (fk, av)) in by_force.iter().enumerate() {
         let f = *fk as f64 / 1000.0;
         let color = COLORS[k % COLORS.len()];
@@ -634,6 +681,12 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         };
         if f == 0.0 {
             gamma0 = sfit.as_ref().map(|x| (x.gamma, x.gamma_error));
+        }
+        if let Some((slope, _)) = exponent {
+            slopes.push((f, slope));
+        }
+        if let Some(x) = &sfit {
+            size_gammas.push((f, x.gamma));
         }
         let _ = writeln!(
             md,
@@ -774,7 +827,16 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} |",
         gamma0.map_or("n/a".into(), |(g, e)| pm(g, e, 3))
     );
-    let _ = writeln!(md, "| regime transition f_c | ≈ 7 (s ∝ τ below, s ∝ τ² above) | see the log-log slope column: 1 ⇔ s ∝ τ, 0.5 ⇔ s ∝ τ² |");
+    let _ = writeln!(
+        md,
+        "| regime transition f_c, from ⟨τ⟩(s) | ≈ 7 (s ∝ τ below, s ∝ τ² above) | {} |",
+        transition_by_slope(&slopes)
+    );
+    let _ = writeln!(
+        md,
+        "| regime transition f_c, from the form of P(s) | (a characteristic size below f_c) | {} |",
+        transition_by_size_gamma(&size_gammas)
+    );
     for (name, plot) in [
         ("fig3_sizes.svg", &sizes_plot),
         ("fig3_durations.svg", &dur_plot),
@@ -786,4 +848,29 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     }
     write(out.join("report.md"), &md)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_slope_transition_is_interpolated_where_it_crosses_halfway() {
+        // 1.0 at f = 6, 0.5 at f = 10: halfway (0.75) at f = 8 exactly.
+        let text = transition_by_slope(&[(2.0, 1.1), (6.0, 1.0), (10.0, 0.5)]);
+        assert!(text.starts_with("≈ 8.0:"), "{text}");
+        let text = transition_by_slope(&[(0.0, 1.0), (25.0, 0.8)]);
+        assert!(text.starts_with("above the largest f run"), "{text}");
+        let text = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
+        assert!(text.starts_with("below the smallest f run"), "{text}");
+        assert_eq!(transition_by_slope(&[]), "n/a (no slope)");
+    }
+
+    #[test]
+    fn the_size_form_transition_is_the_largest_drop_of_gamma() {
+        let text = transition_by_size_gamma(&[(4.0, 1.5), (6.0, 1.2), (8.0, 0.85), (10.0, 0.15)]);
+        assert!(text.starts_with("between f = 8 and f = 10"), "{text}");
+        assert!(transition_by_size_gamma(&[(0.0, 0.3), (2.0, 1.0)]).contains("never drops"));
+        assert!(transition_by_size_gamma(&[(0.0, 0.3)]).starts_with("n/a"));
+    }
 }
