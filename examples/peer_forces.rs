@@ -21,32 +21,18 @@ fn main() {
         std::process::exit(2);
     };
     let f: f64 = args.get(2).map_or(6.0, |s| s.parse().expect("F: a number"));
-    let text = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let snapshot = magpile::measure::snapshot::read_snapshot(std::path::Path::new(path))
+        .unwrap_or_else(|e| panic!("{e}"));
     let bottom = Config::default().bottom_length_diameters * Config::default().mean_diameter();
-    let grains: Vec<ParticleState> = text
-        .lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .enumerate()
-        .map(|(k, l)| {
-            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
-            let frozen = match v.get(3) {
-                Some(&flag) => flag != 0.0,
-                None => v[1] - v[2] <= 1e-6 && (0.0..=bottom).contains(&v[0]),
-            };
-            ParticleState {
-                id: k as u64,
-                x: v[0],
-                y: v[1],
-                vx: 0.0,
-                vy: 0.0,
-                omega: 0.0,
-                diameter: 2.0 * v[2],
-                fx: 0.0,
-                fy: 0.0,
-                frozen,
-            }
-        })
-        .collect();
+    let mut grains: Vec<ParticleState> = snapshot.grains_at_rest();
+    for (k, g) in grains.iter_mut().enumerate() {
+        // The file's order is the output's order: ids are line indices.
+        g.id = k as u64;
+        if snapshot.frozen.is_none() {
+            let r = 0.5 * g.diameter;
+            g.frozen = g.y - r <= 1e-6 && (0.0..=bottom).contains(&g.x);
+        }
+    }
     let forces = |ratio: f64| {
         let mut c = Config::paper(PaperSet::A, ratio);
         c.gravity = 0.0;

@@ -69,25 +69,9 @@ fn main() {
 }
 
 fn read_final(path: &str) -> Vec<ParticleState> {
-    let text = std::fs::read_to_string(path).expect("final.txt");
-    text.lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .map(|l| {
-            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
-            ParticleState {
-                id: v[4] as u64,
-                x: v[0],
-                y: v[1],
-                vx: 0.0,
-                vy: 0.0,
-                omega: 0.0,
-                diameter: 2.0 * v[2],
-                fx: 0.0,
-                fy: 0.0,
-                frozen: v[3] != 0.0,
-            }
-        })
-        .collect()
+    magpile::measure::snapshot::read_snapshot(std::path::Path::new(path))
+        .unwrap_or_else(|e| panic!("{e}"))
+        .grains_at_rest()
 }
 
 /// Σ|F_n| of every grain's contacts (grains and walls), by index.

@@ -1566,151 +1566,6 @@ fn pile_svg(world: &World, snap: &Snapshot) -> String {
 // ---------------------------------------------------------------------------------------
 // surface
 
-/// A snapshot file: one disk per line, `x y r [frozen [id]]` (m, m, m, 0/1, integer),
-/// whitespace or comma separated; `#` starts a comment. The id column is ignored.
-fn read_snapshot(path: &str) -> Result<(Vec<Disk>, Option<Vec<bool>>), Failure> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| Failure::Input(format!("cannot read {path}: {e}")))?;
-    if text.trim_start().starts_with("ITEM:") {
-        return read_lammps_dump(path, &text).map(|d| (d, None));
-    }
-    let mut disks = Vec::new();
-    let mut frozen = Vec::new();
-    let mut has_frozen = None;
-    for (lineno, line) in text.lines().enumerate() {
-        let line = line.split('#').next().unwrap_or("").trim();
-        if line.is_empty() {
-            continue;
-        }
-        let cols: Vec<&str> = line
-            .split(|c: char| c.is_whitespace() || c == ',')
-            .filter(|s| !s.is_empty())
-            .collect();
-        let bad = |why: String| Failure::Input(format!("{path}:{}: {why}: `{line}`", lineno + 1));
-        if !(3..=5).contains(&cols.len()) {
-            return Err(bad(format!(
-                "expected 3 to 5 columns (x y r [frozen [id]]), found {}",
-                cols.len()
-            )));
-        }
-        let mut v = [0.0; 3];
-        for k in 0..3 {
-            v[k] = cols[k]
-                .parse::<f64>()
-                .map_err(|_| bad(format!("column {} is not a number", k + 1)))?;
-            if !v[k].is_finite() {
-                return Err(bad(format!("column {} is not finite", k + 1)));
-            }
-        }
-        if v[2] <= 0.0 {
-            return Err(bad("radius must be > 0".into()));
-        }
-        let four = cols.len() >= 4;
-        if *has_frozen.get_or_insert(four) != four {
-            return Err(bad("every line must have the same number of columns".into()));
-        }
-        if four {
-            frozen.push(match cols[3] {
-                "0" => false,
-                "1" => true,
-                _ => return Err(bad("frozen flag must be 0 or 1".into())),
-            });
-        }
-        disks.push(Disk {
-            x: v[0],
-            y: v[1],
-            radius: v[2],
-        });
-    }
-    if disks.is_empty() {
-        return Err(Failure::Input(format!("{path}: no disks")));
-    }
-    Ok((disks, has_frozen.unwrap_or(false).then_some(frozen)))
-}
-
-/// A LAMMPS (or LIGGGHTS) text dump: `ITEM: ATOMS` with columns `x`/`xu`, `y`/`yu` and
-/// `radius` (or `diameter`). With several snapshots in the file, the last one is used.
-fn read_lammps_dump(path: &str, text: &str) -> Result<Vec<Disk>, Failure> {
-    let lines: Vec<&str> = text.lines().collect();
-    let bad = |i: usize, why: String| {
-        Failure::Input(format!(
-            "{path}:{}: {why}: `{}`",
-            i + 1,
-            lines.get(i).unwrap_or(&"").trim()
-        ))
-    };
-    let mut last = None;
-    let mut i = 0;
-    while i < lines.len() {
-        let l = lines[i].trim();
-        if l == "ITEM: NUMBER OF ATOMS" {
-            let n: usize = lines
-                .get(i + 1)
-                .and_then(|v| v.trim().parse().ok())
-                .ok_or_else(|| bad(i + 1, "expected the number of atoms".into()))?;
-            // Find the ATOMS header of this snapshot.
-            let mut j = i + 2;
-            while j < lines.len() && !lines[j].trim_start().starts_with("ITEM: ATOMS") {
-                j += 1;
-            }
-            if j == lines.len() {
-                return Err(bad(
-                    i,
-                    "no `ITEM: ATOMS` line after the number of atoms".into(),
-                ));
-            }
-            let cols: Vec<&str> = lines[j].trim()["ITEM: ATOMS".len()..]
-                .split_whitespace()
-                .collect();
-            let find = |names: &[&str]| cols.iter().position(|c| names.contains(c));
-            let cx = find(&["x", "xu"]).ok_or_else(|| bad(j, "no x column".into()))?;
-            let cy = find(&["y", "yu"]).ok_or_else(|| bad(j, "no y column".into()))?;
-            let (cr, half) = match (find(&["radius"]), find(&["diameter"])) {
-                (Some(c), _) => (c, false),
-                (None, Some(c)) => (c, true),
-                _ => return Err(bad(j, "no radius or diameter column".into())),
-            };
-            let mut disks = Vec::with_capacity(n);
-            for k in 0..n {
-                let row = j + 1 + k;
-                let line = lines
-                    .get(row)
-                    .ok_or_else(|| bad(row, format!("file ends after {k} of {n} atoms")))?;
-                let v: Vec<&str> = line.split_whitespace().collect();
-                let get = |c: usize, name: &str| -> Result<f64, Failure> {
-                    let x: f64 = v.get(c).and_then(|s| s.parse().ok()).ok_or_else(|| {
-                        bad(row, format!("column {name} is missing or not a number"))
-                    })?;
-                    if x.is_finite() {
-                        Ok(x)
-                    } else {
-                        Err(bad(row, format!("column {name} is not finite")))
-                    }
-                };
-                let r = get(cr, "radius")? * if half { 0.5 } else { 1.0 };
-                if r <= 0.0 {
-                    return Err(bad(row, "radius must be > 0".into()));
-                }
-                disks.push(Disk {
-                    x: get(cx, "x")?,
-                    y: get(cy, "y")?,
-                    radius: r,
-                });
-            }
-            i = j + 1 + n;
-            last = Some(disks);
-            continue;
-        }
-        i += 1;
-    }
-    match last {
-        Some(d) if !d.is_empty() => Ok(d),
-        _ => Err(Failure::Input(format!(
-            "{path}: a LAMMPS dump without atoms"
-        ))),
-    }
-}
-
 fn surface(args: &[String]) -> Result<(), Failure> {
     let mut alpha = None;
     let mut mode = AlphaMode::General;
@@ -1761,7 +1616,10 @@ fn surface(args: &[String]) -> Result<(), Failure> {
         }
     }
     let file = file.ok_or_else(|| Failure::Usage("surface needs a FILE".into()))?;
-    let (disks, frozen) = read_snapshot(&file)?;
+    // `x y r [frozen [id]]` columns or a LAMMPS dump (`magpile::measure::snapshot`).
+    let snapshot = magpile::measure::snapshot::read_snapshot(std::path::Path::new(&file))
+        .map_err(|e| Failure::Input(e.message().to_string()))?;
+    let (disks, frozen) = (snapshot.disks, snapshot.frozen);
     let alpha = alpha.unwrap_or_else(|| default_alpha(&disks));
     let shape =
         AlphaShape::new(&disks, alpha, mode).map_err(|e| Failure::Input(format!("{file}: {e}")))?;

@@ -4,6 +4,7 @@
 pub mod alpha_shape;
 pub mod analysis;
 pub mod avalanches;
+pub mod snapshot;
 pub mod statistics;
 pub mod steady_state;
 pub mod surface;
