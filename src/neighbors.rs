@@ -15,6 +15,14 @@
 //! step.
 
 /// A grid over the bounding box of the grains.
+///
+/// Dense while the box holds at most [`MAX_CELLS_PER_GRAIN`] cells per grain: a counting sort
+/// into every cell, O(n + cells). A box larger than that (a grain far from the others, e.g.
+/// one falling off the bottom's end with removal off) makes it *sparse*: only the occupied
+/// cells are kept, sorted by (row, column), and the neighbours of a cell are found by binary
+/// search, O(n log n). Both visit the same pairs in the same order (cells row by row, each
+/// cell's own pairs, then east, north-west, north, north-east), with cells of exactly the
+/// requested size.
 #[derive(Clone, Debug, Default)]
 pub struct CellGrid {
     cell_size: f64,
@@ -22,22 +30,37 @@ pub struct CellGrid {
     y0: f64,
     nx: usize,
     ny: usize,
-    /// `start[c]..start[c + 1]` indexes `items` for cell c.
+    /// Dense: `start[c]..start[c + 1]` indexes `items` for cell c = cy·nx + cx. Sparse: the
+    /// same for the c-th occupied cell.
     start: Vec<u32>,
     /// Grain indices sorted by cell.
     items: Vec<u32>,
     cell_of: Vec<u32>,
     /// Scratch fill pointers (kept to avoid allocating in the step loop).
     fill: Vec<u32>,
+    /// Sparse only: the occupied cells' keys `cy << 32 | cx`, increasing (empty when dense).
+    keys: Vec<u64>,
+    /// Sparse only: scratch (key, grain) pairs of the sort.
+    keyed: Vec<(u64, u32)>,
 }
 
-/// Largest number of cells per grain before the cell size grows (a grain far from the others
-/// must not make the grid huge; larger cells stay correct, only slower).
+/// Largest number of cells per grain of a dense grid (a grain far from the others must not
+/// make the grid huge): beyond it the grid is sparse. The strip layout doubles its strips'
+/// height instead (correct, only slower).
 const MAX_CELLS_PER_GRAIN: usize = 16;
+
+/// Largest cell coordinate of a sparse grid: farther grains share the last cell (correct, as
+/// clamping never separates two grains of adjacent cells, and a shared cell is only slower).
+const MAX_SPARSE_COORD: u64 = (1 << 31) - 1;
 
 impl CellGrid {
     /// Sorts the grains at (`x`, `y`) (m) into cells of at least `min_cell` (m).
     pub fn build(&mut self, x: &[f64], y: &[f64], min_cell: f64) {
+        self.build_as(x, y, min_cell, true);
+    }
+
+    /// [`CellGrid::build`], dense only if `allow_dense` (tests compare the two).
+    fn build_as(&mut self, x: &[f64], y: &[f64], min_cell: f64, allow_dense: bool) {
         let n = x.len();
         self.items.clear();
         self.cell_of.clear();
@@ -55,25 +78,26 @@ impl CellGrid {
             ymin = ymin.min(y[i]);
             ymax = ymax.max(y[i]);
         }
-        let mut cell = min_cell;
-        let max_cells = (MAX_CELLS_PER_GRAIN * n).max(1024);
-        loop {
-            let nx = ((xmax - xmin) / cell) as usize + 1;
-            let ny = ((ymax - ymin) / cell) as usize + 1;
-            if nx.saturating_mul(ny) <= max_cells {
-                self.nx = nx;
-                self.ny = ny;
-                break;
-            }
-            cell *= 2.0;
-        }
-        self.cell_size = cell;
+        let max_cells = (MAX_CELLS_PER_GRAIN * n).max(1024) as f64;
+        let inv = 1.0 / min_cell;
+        self.cell_size = min_cell;
         self.x0 = xmin;
         self.y0 = ymin;
+        self.keys.clear();
+        // Cell counts as floats first: a far outlier must not overflow the product.
+        let (fx, fy) = (
+            ((xmax - xmin) * inv).floor() + 1.0,
+            ((ymax - ymin) * inv).floor() + 1.0,
+        );
+        if !(allow_dense && fx * fy <= max_cells) {
+            self.build_sparse(x, y);
+            return;
+        }
+        self.nx = fx as usize;
+        self.ny = fy as usize;
         let cells = self.nx * self.ny;
         self.start.clear();
         self.start.resize(cells + 1, 0);
-        let inv = 1.0 / cell;
         for i in 0..n {
             let cx = (((x[i] - xmin) * inv) as usize).min(self.nx - 1);
             let cy = (((y[i] - ymin) * inv) as usize).min(self.ny - 1);
@@ -94,10 +118,42 @@ impl CellGrid {
         }
     }
 
+    /// The sparse build: grains sorted by (cell key, index), one run per occupied cell.
+    fn build_sparse(&mut self, x: &[f64], y: &[f64]) {
+        let inv = 1.0 / self.cell_size;
+        let coord = |v: f64, origin: f64| (((v - origin) * inv) as u64).min(MAX_SPARSE_COORD);
+        self.keyed.clear();
+        self.keyed.extend((0..x.len()).map(|i| {
+            let key = coord(y[i], self.y0) << 32 | coord(x[i], self.x0);
+            (key, i as u32)
+        }));
+        self.keyed.sort_unstable();
+        self.nx = 0;
+        self.ny = 0;
+        self.start.clear();
+        for (k, &(key, i)) in self.keyed.iter().enumerate() {
+            if self.keys.last() != Some(&key) {
+                self.keys.push(key);
+                self.start.push(k as u32);
+            }
+            self.items.push(i);
+        }
+        self.start.push(self.items.len() as u32);
+    }
+
+    /// Whether the last build made a sparse grid (diagnostics and tests).
+    pub fn is_sparse(&self) -> bool {
+        !self.keys.is_empty()
+    }
+
     /// Calls `visit(i, j)` once for every unordered pair of grains in the same or adjacent
     /// cells (a superset of the pairs closer than the cell size).
     #[inline]
     pub fn for_each_candidate_pair(&self, mut visit: impl FnMut(usize, usize)) {
+        if self.is_sparse() {
+            self.for_each_candidate_pair_sparse(visit);
+            return;
+        }
         let (nx, ny) = (self.nx, self.ny);
         for cy in 0..ny {
             for cx in 0..nx {
@@ -129,6 +185,45 @@ impl CellGrid {
                             visit(i as usize, j as usize);
                         }
                     }
+                }
+            }
+        }
+    }
+
+    /// The sparse grid's pairs, in the dense grid's order (see [`CellGrid`]).
+    fn for_each_candidate_pair_sparse(&self, mut visit: impl FnMut(usize, usize)) {
+        let keys = &self.keys;
+        let cell = |c: usize| &self.items[self.start[c] as usize..self.start[c + 1] as usize];
+        for (c, &key) in keys.iter().enumerate() {
+            let here = cell(c);
+            for (a, &i) in here.iter().enumerate() {
+                for &j in &here[a + 1..] {
+                    visit(i as usize, j as usize);
+                }
+            }
+            let mut with = |there: &[u32]| {
+                for &i in here {
+                    for &j in there {
+                        visit(i as usize, j as usize);
+                    }
+                }
+            };
+            let (cy, cx) = (key >> 32, key & 0xffff_ffff);
+            // East: the next occupied cell, if it is the next column of this row.
+            if cx < MAX_SPARSE_COORD && keys.get(c + 1) == Some(&(key + 1)) {
+                with(cell(c + 1));
+            }
+            // The row above, columns cx − 1 ..= cx + 1, in increasing order.
+            if cy < MAX_SPARSE_COORD {
+                let row = (cy + 1) << 32;
+                let lo = row | cx.saturating_sub(1);
+                let hi = row | (cx + 1).min(MAX_SPARSE_COORD);
+                let first = c + 1 + keys[c + 1..].partition_point(|&k| k < lo);
+                for (o, &k) in keys.iter().enumerate().skip(first) {
+                    if k > hi {
+                        break;
+                    }
+                    with(cell(o));
                 }
             }
         }
@@ -709,14 +804,54 @@ mod tests {
     }
 
     #[test]
-    fn a_far_outlier_does_not_blow_up_the_grid() {
-        let x = vec![0.0, 0.001, 1e3];
-        let y = vec![0.0, 0.0, 1e3];
+    fn a_far_outlier_makes_the_grid_sparse_not_coarse() {
+        // 400 grains in a 2 cm box and one 1 km away: a dense grid of 1 mm cells would need
+        // 1e12 cells. The sparse grid keeps the cell size, so the candidate pairs stay those
+        // of neighbouring cells (a coarsened grid would make them all ~80 000 pairs).
+        let mut rng = Rng::new(11);
+        let mut x: Vec<f64> = (0..400).map(|_| rng.uniform_in(0.0, 0.02)).collect();
+        let mut y: Vec<f64> = (0..400).map(|_| rng.uniform_in(0.0, 0.02)).collect();
+        x.push(1e3);
+        y.push(-1e3);
         let mut grid = CellGrid::default();
         grid.build(&x, &y, 1e-3);
-        assert!(grid.nx * grid.ny <= 1024);
-        let mut pairs = 0;
-        grid.for_each_candidate_pair(|_, _| pairs += 1);
-        assert!(pairs >= 1);
+        assert!(grid.is_sparse());
+        let mut pairs = Vec::new();
+        grid.for_each_candidate_pair(|i, j| pairs.push((i.min(j), i.max(j))));
+        // 400 grains over 400 cells: ≈ 400 · 9/2 / 1 ≈ 1800 candidates, far below 80 000.
+        assert!(pairs.len() < 4000, "{} candidate pairs", pairs.len());
+        let mut close: Vec<_> = pairs
+            .iter()
+            .copied()
+            .filter(|&(i, j)| (x[j] - x[i]).hypot(y[j] - y[i]) < 1e-3)
+            .collect();
+        close.sort();
+        let mut brute = Vec::new();
+        for i in 0..x.len() {
+            for j in i + 1..x.len() {
+                if (x[j] - x[i]).hypot(y[j] - y[i]) < 1e-3 {
+                    brute.push((i, j));
+                }
+            }
+        }
+        assert_eq!(close, brute);
+    }
+
+    #[test]
+    fn sparse_and_dense_grids_visit_the_same_pairs_in_the_same_order() {
+        let mut rng = Rng::new(13);
+        let x: Vec<f64> = (0..300).map(|_| rng.uniform_in(0.0, 0.02)).collect();
+        let y: Vec<f64> = (0..300).map(|_| rng.uniform_in(-0.005, 0.01)).collect();
+        for range in [0.9e-3, 5e-3] {
+            let mut visits = [Vec::new(), Vec::new()];
+            for (k, allow_dense) in [true, false].into_iter().enumerate() {
+                let mut grid = CellGrid::default();
+                grid.build_as(&x, &y, range, allow_dense);
+                assert_eq!(grid.is_sparse(), !allow_dense);
+                grid.for_each_candidate_pair(|i, j| visits[k].push((i, j)));
+            }
+            assert!(!visits[0].is_empty());
+            assert_eq!(visits[0], visits[1]);
+        }
     }
 }
