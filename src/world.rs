@@ -397,10 +397,23 @@ impl World {
     fn step_once(&mut self) -> Result<()> {
         self.compute_forces()?;
         if let Some(i) = leapfrog_step(&mut self.p, self.d.dt, self.cfg.max_speed) {
+            // A grain that leaves the pile with removal off falls for ever, and reaches
+            // max_speed in max_speed/g seconds: the message says so.
+            let fall = if self.cfg.gravity > 0.0 {
+                format!(
+                    "; or, if it fell off the bottom's end (removal off: it falls freely and \
+                     reaches max_speed after {:.1} s), raise max_speed or switch removal on",
+                    self.cfg.max_speed / self.cfg.gravity
+                )
+            } else {
+                String::new()
+            };
             return Err(Error::Unstable(format!(
-                "grain {} reached velocity ({}, {}) m/s, spin {} rad/s at step {} \
-                 (max_speed {} m/s): reduce time_step or tangential_viscosity",
+                "grain {} at ({}, {}) m reached velocity ({}, {}) m/s, spin {} rad/s at step {} \
+                 (max_speed {} m/s): reduce time_step or tangential_viscosity{fall}",
                 self.p.id[i],
+                self.p.x[i],
+                self.p.y[i],
                 self.p.vx[i],
                 self.p.vy[i],
                 self.p.omega[i],
@@ -1054,6 +1067,34 @@ impl World {
 mod tests {
     use super::*;
     use crate::config::PaperSet;
+
+    #[test]
+    fn a_grain_falling_past_max_speed_is_reported_with_the_removal_hint() {
+        // With removal off, a grain beyond the bottom's end falls for ever: at g = 9.8 m/s²
+        // it passes max_speed = 0.5 m/s after 0.051 s (10 204 steps of 5 µs). The world stops
+        // there and the message names both causes, with the free-fall time.
+        let mut cfg = Config::paper(PaperSet::A, 0.0);
+        cfg.insertion_count = 0;
+        cfg.removal = false;
+        cfg.max_speed = 0.5;
+        let mut w = World::new(cfg).unwrap();
+        let x = w.bottom_length() + 0.01;
+        w.add_particle(ParticleSpec {
+            x,
+            y: 0.01,
+            vx: 0.0,
+            vy: 0.0,
+            omega: 0.0,
+            diameter: 8e-4,
+        })
+        .unwrap();
+        let e = w.step(20_000).unwrap_err();
+        let m = e.message();
+        assert!(matches!(e, Error::Unstable(_)), "{e}");
+        assert!(m.contains("at step 1020"), "{m}");
+        assert!(m.contains("reaches max_speed after 0.1 s"), "{m}");
+        assert!(m.contains("raise max_speed or switch removal on"), "{m}");
+    }
 
     #[test]
     fn from_snapshot_restores_grains_overlaps_and_frozen_flags() {
