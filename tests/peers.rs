@@ -36,7 +36,8 @@ fn collisions_match_the_peers() {
     assert!(out.contains("peer_collisions: all checks passed"), "{out}");
 }
 
-/// About 45 s in a release build: 4 × 200 000 steps of 171 grains.
+/// 8 × 200 000 steps of 171 grains: the four heaps at magpile's γ_t and at LAMMPS's slip
+/// damping at rest (≈ 20 s of CPU in a release build).
 #[test]
 fn static_pile_matches_lammps_statistically() {
     let out = build_and_run("peer_static");

@@ -67,6 +67,57 @@ static double field(const stats *s, int k) {
     return p[k];
 }
 
+/* Runs magpile on one initial configuration for 1 s: the benchmark's world (set (a)
+ * materials, left wall, sticky bottom 51 grains long, no insertion, no removal), with slip
+ * damping gamma_t (kg/s; 0 keeps the default). Returns the final state's statistics and sets
+ * base[i] from the file. */
+static stats run_magpile(const peer_ref *init, double gamma_t, int *base) {
+    static double x[MAXG], y[MAXG], r[MAXG], vx[MAXG], vy[MAXG];
+    int n = init->rows;
+    magpile_config c;
+    OK(magpile_config_empty(&c));
+    c.gravity = 9.8;
+    c.left_wall = 1;
+    c.bottom_mode = MAGPILE_BOTTOM_STICKY;
+    c.bottom_length_diameters = 51.0; /* 40.8 mm: the base's length */
+    if (gamma_t > 0) c.tangential_viscosity = gamma_t;
+    magpile_sim *sim;
+    OK(magpile_sim_create(&c, &sim));
+    for (int i = 0; i < n; i++) {
+        base[i] = (int)init->v[i][3];
+        OK(magpile_sim_add_particle(sim, init->v[i][0], init->v[i][1], 0, 0, 0, init->v[i][2],
+                                    NULL));
+    }
+    OK(magpile_sim_step(sim, NSTEPS));
+    uint64_t count, frozen;
+    OK(magpile_sim_get_particle_count(sim, &count));
+    OK(magpile_sim_get_frozen_count(sim, &frozen));
+    /* The base is frozen at once; no falling grain reaches the bottom through it. */
+    CHECK(count == (uint64_t)n);
+    CHECK(frozen == 51);
+    static double pos[2 * MAXG], vel[2 * MAXG], dia[MAXG];
+    static uint64_t ids[MAXG];
+    size_t needed;
+    OK(magpile_sim_get_positions(sim, pos, 2 * MAXG, &needed));
+    OK(magpile_sim_get_velocities(sim, vel, 2 * MAXG, &needed));
+    OK(magpile_sim_get_diameters(sim, dia, MAXG, &needed));
+    OK(magpile_sim_get_ids(sim, ids, MAXG, &needed));
+    /* ids are handed out in insertion order; order the arrays by id. */
+    uint64_t id0 = ids[0];
+    for (int i = 0; i < n; i++)
+        if (ids[i] < id0) id0 = ids[i];
+    for (int i = 0; i < n; i++) {
+        int j = (int)(ids[i] - id0);
+        x[j] = pos[2 * i];
+        y[j] = pos[2 * i + 1];
+        vx[j] = vel[2 * i];
+        vy[j] = vel[2 * i + 1];
+        r[j] = dia[i] / 2;
+    }
+    magpile_sim_free(sim);
+    return measure(n, x, y, r, base, vx, vy);
+}
+
 int main(int argc, char **argv) {
     if (argc < 2) {
         fprintf(stderr, "usage: %s <reference dir>\n", argv[0]);
@@ -76,57 +127,33 @@ int main(int argc, char **argv) {
     static peer_ref init, ref;
     static int base[MAXG];
     static double x[MAXG], y[MAXG], r[MAXG], vx[MAXG], vy[MAXG];
-    stats mag[NCONF];
+    stats mag[NCONF], mag_weak[NCONF];
     for (int k = 0; k < NCONF; k++) {
         char name[64];
         snprintf(name, sizeof name, "static_initial_%d.txt", k);
         ref_load(&init, dir, name);
         CHECK(init.found);
         if (!init.found) return check_done("peer_static");
-        int n = init.rows;
-        CHECK(n == 171 && n <= MAXG);
-        magpile_config c;
-        OK(magpile_config_empty(&c));
-        c.gravity = 9.8;
-        c.left_wall = 1;
-        c.bottom_mode = MAGPILE_BOTTOM_STICKY;
-        c.bottom_length_diameters = 51.0; /* 40.8 mm: the base's length */
-        magpile_sim *sim;
-        OK(magpile_sim_create(&c, &sim));
-        for (int i = 0; i < n; i++) {
-            base[i] = (int)init.v[i][3];
-            OK(magpile_sim_add_particle(sim, init.v[i][0], init.v[i][1], 0, 0, 0, init.v[i][2],
-                                        NULL));
-        }
-        OK(magpile_sim_step(sim, NSTEPS));
-        uint64_t count, frozen;
-        OK(magpile_sim_get_particle_count(sim, &count));
-        OK(magpile_sim_get_frozen_count(sim, &frozen));
-        /* The base is frozen at once; no falling grain reaches the bottom through it. */
-        CHECK(count == (uint64_t)n);
-        CHECK(frozen == 51);
-        static double pos[2 * MAXG], vel[2 * MAXG], dia[MAXG];
-        static uint64_t ids[MAXG];
-        size_t needed;
-        OK(magpile_sim_get_positions(sim, pos, 2 * MAXG, &needed));
-        OK(magpile_sim_get_velocities(sim, vel, 2 * MAXG, &needed));
-        OK(magpile_sim_get_diameters(sim, dia, MAXG, &needed));
-        OK(magpile_sim_get_ids(sim, ids, MAXG, &needed));
-        /* ids are handed out in insertion order; order the arrays by id. */
-        uint64_t id0 = ids[0];
-        for (int i = 0; i < n; i++)
-            if (ids[i] < id0) id0 = ids[i];
-        for (int i = 0; i < n; i++) {
-            int j = (int)(ids[i] - id0);
-            x[j] = pos[2 * i];
-            y[j] = pos[2 * i + 1];
-            vx[j] = vel[2 * i];
-            vy[j] = vel[2 * i + 1];
-            r[j] = dia[i] / 2;
-        }
-        mag[k] = measure(n, x, y, r, base, vx, vy);
-        magpile_sim_free(sim);
+        CHECK(init.rows == 171 && init.rows <= MAXG);
+        mag[k] = run_magpile(&init, 0.0, base);
+        /* The slip damping LAMMPS's linear_nohistory has at a resting contact of this benchmark
+         * (x fitted to the 0.5 m/s impact overlap: 8 times weaker at a contact pressed by five
+         * grain weights, ctests/peers/run_peers.py lammps_xgt_static). */
+        mag_weak[k] = run_magpile(&init, 0.02 / 8, base);
     }
+    /* Why magpile's heaps still move at 1 s when the peers' are at rest (docs/peers.md,
+     * benchmark 3; examples/static_creep.rs): with sliding friction only, a contact that carries
+     * a tangential force F_t must slip at F_t/gamma_t, so a heap creeps until its grains rest on
+     * normal forces alone, and the creep takes longer the larger gamma_t. With magpile's
+     * gamma_t = 0.02 kg/s the four heaps come to rest between 1.5 and 3 s; with the 8 times
+     * weaker slip damping LAMMPS has at resting contacts, every one is at rest (below 1 nm/s;
+     * the peers reach 1e-13 m/s) at 1 s, as LAMMPS's are. */
+    printf("magpile, gamma_t = 0.0025 kg/s (LAMMPS's slip damping at rest): max speed at 1 s:");
+    for (int k = 0; k < NCONF; k++) {
+        printf(" %.2g", mag_weak[k].speed);
+        CHECK(mag_weak[k].speed < 1e-9);
+    }
+    printf(" m/s\n");
 
     const char *peers[] = {"lammps", "liggghts", "yade"};
     for (size_t p = 0; p < sizeof peers / sizeof peers[0]; p++) {
@@ -178,8 +205,10 @@ int main(int argc, char **argv) {
             printf("%-28s | %10.4g +- %-8.2g | %10.4g +- %-8.2g\n", NAMES[q], mm, sm, ml, sl);
             if (q == NQ - 1) {
                 /* Both (nearly) at rest. magpile's heaps still creep at up to ~5e-4 m/s after
-                 * 1 s where the peers' are still to 1e-12 (see docs/peers.md, an open question);
-                 * 1e-3 m/s, 1 % of the fall speed over one diameter, bounds "at rest" here. */
+                 * 1 s where the peers' are still to 1e-12: its slip damping at resting contacts
+                 * is 8 times LAMMPS's, so the creep lasts longer (checked above with LAMMPS's
+                 * value; docs/peers.md, benchmark 3). 1e-3 m/s, 1 % of the fall speed over one
+                 * diameter, bounds "nearly at rest" here. */
                 CHECK(mm < 1e-3);
                 CHECK(ml < 1e-3);
                 continue;
