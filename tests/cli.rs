@@ -280,12 +280,15 @@ fn run_writes_a_summary_and_its_data() {
     // placed 2 bottom lengths (20 D̄) up at the wall, so that the 41 grains fill about 0.3 of
     // the triangle under the line from that top to the bottom's end (a heap fills ≈ 1).
     let sweep = tmp("report-sweep");
-    for name in ["heap_run", "tower_run"] {
-        let to = sweep.join(name);
-        std::fs::create_dir_all(&to).unwrap();
+    // A copy of the run's files a report reads, as a run directory `to`.
+    let copy_run = |to: &std::path::Path| {
+        std::fs::create_dir_all(to).unwrap();
         for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
             std::fs::copy(dir.join(f), to.join(f)).unwrap();
         }
+    };
+    for name in ["heap_run", "tower_run"] {
+        copy_run(&sweep.join(name));
     }
     let mut tower = std::fs::read_to_string(dir.join("final.txt")).unwrap();
     tower.push_str("4e-3 16e-3 4e-4 0 99999\n");
@@ -317,10 +320,7 @@ fn run_writes_a_summary_and_its_data() {
     // Several sweep folders make one report: each folder's runs appear once, a symbolic link
     // to a run already given counts once, and two different runs of one name are refused.
     let second = tmp("report-second");
-    std::fs::create_dir_all(second.join("other_run")).unwrap();
-    for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
-        std::fs::copy(dir.join(f), second.join("other_run").join(f)).unwrap();
-    }
+    copy_run(&second.join("other_run"));
     std::os::unix::fs::symlink(sweep.join("heap_run"), second.join("heap_run")).unwrap();
     let both = second.join("both");
     let out = magpile()
@@ -352,10 +352,7 @@ fn run_writes_a_summary_and_its_data() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("needs --out"));
     // A different run under a name already taken.
     std::fs::remove_file(second.join("heap_run")).unwrap();
-    std::fs::create_dir_all(second.join("heap_run")).unwrap();
-    for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
-        std::fs::copy(dir.join(f), second.join("heap_run").join(f)).unwrap();
-    }
+    copy_run(&second.join("heap_run"));
     let out = magpile()
         .arg("report")
         .arg(&sweep)
