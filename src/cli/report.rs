@@ -110,7 +110,8 @@ pub fn parse_flat_json(text: &str) -> BTreeMap<String, String> {
     out
 }
 
-pub fn load_runs(dir: &Path) -> Vec<Run> {
+/// The runs (subfolders with a `summary.json`) of one sweep folder, by folder name.
+fn load_runs(dir: &Path) -> Vec<Run> {
     let mut runs = Vec::new();
     let Ok(entries) = std::fs::read_dir(dir) else {
         return runs;
@@ -125,11 +126,9 @@ pub fn load_runs(dir: &Path) -> Vec<Run> {
             });
         }
     }
-    runs.sort_by(|a, b| {
-        (a.text("set"), a.num("f"), a.num("seed"))
-            .partial_cmp(&(b.text("set"), b.num("f"), b.num("seed")))
-            .unwrap_or(std::cmp::Ordering::Equal)
-    });
+    // By name, so that which of two names of one run is kept does not depend on the order
+    // the file system lists them in.
+    runs.sort_by(|a, b| a.name.cmp(&b.name));
     runs
 }
 
@@ -304,7 +303,7 @@ fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
         .collect()
 }
 
-/// The runs of several sweep folders, in the order of `load_runs`. The same run reached twice
+/// The runs of several sweep folders, by set, f, seed and name. The same run reached twice
 /// (a folder given twice, or a symbolic link to a run of another given folder) counts once; two
 /// different runs with one name are an error, since the report would show both under it.
 pub fn load_runs_of(sweep_dirs: &[PathBuf]) -> Result<Vec<Run>, String> {
@@ -343,6 +342,7 @@ pub fn load_runs_of(sweep_dirs: &[PathBuf]) -> Result<Vec<Run>, String> {
         (a.text("set"), a.num("f"), a.num("seed"))
             .partial_cmp(&(b.text("set"), b.num("f"), b.num("seed")))
             .unwrap_or(std::cmp::Ordering::Equal)
+            .then_with(|| a.name.cmp(&b.name))
     });
     Ok(runs)
 }
