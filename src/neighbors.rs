@@ -85,9 +85,10 @@ impl CellGrid {
         self.y0 = ymin;
         self.keys.clear();
         // Cell counts as floats first: a far outlier must not overflow the product.
+        // (Divided, not multiplied by `inv`: the dense grid's size as it always was.)
         let (fx, fy) = (
-            ((xmax - xmin) * inv).floor() + 1.0,
-            ((ymax - ymin) * inv).floor() + 1.0,
+            ((xmax - xmin) / min_cell).floor() + 1.0,
+            ((ymax - ymin) / min_cell).floor() + 1.0,
         );
         if !(allow_dense && fx * fy <= max_cells) {
             self.build_sparse(x, y);
