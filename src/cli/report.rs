@@ -518,13 +518,20 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 angle_at_0.insert(set.clone(), (a, e));
             }
         }
-        let verdict = |v: f64, e: f64, target: f64| -> &'static str {
-            if !v.is_finite() {
+        // A line through two points has no scatter: its errors come from the runs' own error
+        // bars alone, which `weighted_line` cannot scale up by χ² as it does for three or more.
+        let verdict = |v: f64, e: f64, target: f64, points: usize| -> String {
+            let word = if !v.is_finite() {
                 "n/a"
             } else if (v - target).abs() <= 2.0 * e.max(1e-12) {
                 "yes (within 2σ)"
             } else {
                 "no"
+            };
+            if points == 2 {
+                format!("{word}; two f only, so the error is not checked against any scatter")
+            } else {
+                word.to_string()
             }
         };
         if let Some((a0, slope, se, ae)) = weighted_line(&angle) {
@@ -533,7 +540,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                     md,
                     "| angle slope, set ({set}) (deg per unit f) | ≈ 0.5 | {} | {} |",
                     pm(slope, se, 3),
-                    verdict(slope, se, 0.5)
+                    verdict(slope, se, 0.5, angle.len())
                 );
             } else {
                 let _ = writeln!(md, "| angle slope, set ({set}) (deg per unit f) | steeper than (a), (b) | {} | — |", pm(slope, se, 3));
@@ -545,13 +552,13 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 md,
                 "| roughness at f = 0, set ({set}) (D) | ≈ 0.7 | {} | {} |",
                 pm(r0, re, 3),
-                verdict(r0, re, 0.7)
+                verdict(r0, re, 0.7, rough.len())
             );
             let _ = writeln!(
                 md,
                 "| roughness slope, set ({set}) (D per unit f) | ≈ 0.12 | {} | {} |",
                 pm(slope, se, 4),
-                verdict(slope, se, 0.12)
+                verdict(slope, se, 0.12, rough.len())
             );
         }
         let granular: Vec<(f64, f64, f64)> = flow.iter().copied().filter(|p| p.0 < 7.0).collect();
@@ -560,13 +567,13 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 md,
                 "| avalanche flow at f = 0, set ({set}) (1/s) | ≈ 182 | {} | {} |",
                 pm(q0, qe, 0),
-                verdict(q0, qe, 182.0)
+                verdict(q0, qe, 182.0, granular.len())
             );
             let _ = writeln!(
                 md,
                 "| avalanche flow slope for f < 7, set ({set}) (1/s per unit f) | ≈ 74 | {} | {} |",
                 pm(slope, se, 1),
-                verdict(slope, se, 74.0)
+                verdict(slope, se, 74.0, granular.len())
             );
         }
     }
