@@ -1070,7 +1070,9 @@ impl SeriesResults {
     /// only from the steady start on, so the end of a long run does not hold both series),
     /// else from the observer's memory.
     fn of(obs: &mut PileObserver, files: Option<&mut RunSeries>) -> Result<SeriesResults, Failure> {
-        use magpile::measure::steady_state::{average_surface, detect_steady_state};
+        use magpile::measure::steady_state::{
+            average_surface, average_surface_series, detect_steady_state,
+        };
         let Some(files) = files else {
             let (counts, surface) = obs.analysis_mut().take_series();
             let steady = detect_steady_state(&counts).ok();
@@ -1085,11 +1087,12 @@ impl SeriesResults {
         files.finish().map_err(Failure::Run)?;
         let steady = detect_steady_state(&files.read_counts().map_err(Failure::Run)?).ok();
         let from = steady.as_ref().map_or(u64::MAX, |s| s.start_step);
-        let (surface, last) = files.read_surface_from(from).map_err(Failure::Run)?;
+        // Only the steady part is read back, so it is what the averages take whole.
+        let (angle, rough, last) = files.read_surface_from(from).map_err(Failure::Run)?;
         Ok(SeriesResults {
             averages: steady
                 .as_ref()
-                .and_then(|s| average_surface(&surface, s.start_step).ok()),
+                .and_then(|_| average_surface_series(angle, rough).ok()),
             last,
             steady,
         })

@@ -287,24 +287,27 @@ impl RunSeries {
         Ok(counts)
     }
 
-    /// Reads back the surface samples written so far from step `from_step` on (after putting
-    /// them on disk, checking that the file holds what was written), and the last sample of
-    /// all.
+    /// Reads back the angles (degrees) and roughnesses (mean diameters) of the surface samples
+    /// written so far from step `from_step` on (after putting them on disk, checking that the
+    /// file holds what was written), and the last sample of all. Two series of numbers, not
+    /// the samples: what the averages need, in a third less memory.
+    #[allow(clippy::type_complexity)]
     pub fn read_surface_from(
         &mut self,
         from_step: u64,
-    ) -> Result<(Vec<SurfaceSample>, Option<SurfaceSample>), String> {
+    ) -> Result<(Vec<f64>, Vec<f64>, Option<SurfaceSample>), String> {
         let mark = self.surface.mark()?;
-        let (mut kept, mut last) = (Vec::new(), None);
+        let (mut angle, mut rough, mut last) = (Vec::new(), Vec::new(), None);
         read_checked(&self.dir, SURFACE, mark.len, Some(mark.hash), |t| {
             let sample = surface_sample(t)?;
             if sample.step >= from_step {
-                kept.push(sample);
+                angle.push(sample.angle_deg);
+                rough.push(sample.roughness_d);
             }
             last = Some(sample);
             Ok(())
         })?;
-        Ok((kept, last))
+        Ok((angle, rough, last))
     }
 
     /// Puts everything on disk (the end of a run).

@@ -990,6 +990,15 @@ pub struct BlockAverage {
 /// [`StatsError::TooFewPoints`] for fewer than 2 samples; [`StatsError::InvalidArgument`] for
 /// a non-finite sample.
 pub fn block_average(series: &[f64]) -> Result<BlockAverage, StatsError> {
+    block_average_owned(series.to_vec())
+}
+
+/// [`block_average`] of a series it may overwrite: the levels are halved in place, so a long
+/// series (a paper run's 72 000 surface samples) is not copied. Same result to the bit.
+///
+/// # Errors
+/// As [`block_average`].
+pub fn block_average_owned(mut series: Vec<f64>) -> Result<BlockAverage, StatsError> {
     let n = series.len();
     if n < 2 {
         return Err(StatsError::TooFewPoints { needed: 2, got: n });
@@ -999,9 +1008,9 @@ pub fn block_average(series: &[f64]) -> Result<BlockAverage, StatsError> {
     }
     let mean = series.iter().sum::<f64>() / n as f64;
     let mut levels = Vec::new();
-    let mut current: Vec<f64> = series.to_vec();
     let mut block_size = 1usize;
-    while current.len() >= 2 && (levels.is_empty() || current.len() >= MIN_BLOCKS) {
+    while series.len() >= 2 && (levels.is_empty() || series.len() >= MIN_BLOCKS) {
+        let current = &series[..];
         let nb = current.len();
         let m = current.iter().sum::<f64>() / nb as f64;
         let var = current.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (nb as f64 - 1.0);
@@ -1012,10 +1021,12 @@ pub fn block_average(series: &[f64]) -> Result<BlockAverage, StatsError> {
             std_error: se,
             std_error_error: se / (2.0 * (nb as f64 - 1.0)).sqrt(),
         });
-        current = current
-            .chunks_exact(2)
-            .map(|p| 0.5 * (p[0] + p[1]))
-            .collect();
+        // Pair means written over the front: entry i reads 2i and 2i + 1, never below i.
+        let half = nb / 2;
+        for i in 0..half {
+            series[i] = 0.5 * (series[2 * i] + series[2 * i + 1]);
+        }
+        series.truncate(half);
         block_size *= 2;
     }
     let significant_rise = |k: usize, j: usize| {
@@ -1370,6 +1381,32 @@ mod tests {
         );
         assert!(flow.intercept_s < -3.0 * flow.intercept_std_error_s);
         assert!(average_avalanche_flow(&av[..2], 2, u64::MAX).is_err());
+    }
+
+    #[test]
+    fn in_place_halving_gives_the_levels_of_the_copying_one() {
+        // The straightforward form (a new vector of pair means per level, the odd last sample
+        // dropped) against the in-place one, to the bit, on an odd length that drops a sample
+        // at several levels.
+        let mut rng = Rng::new(5);
+        let s: Vec<f64> = (0..4133).map(|_| normal(&mut rng)).collect();
+        let b = block_average(&s).unwrap();
+        let mut current = s.clone();
+        for level in &b.levels {
+            let nb = current.len();
+            assert_eq!(level.blocks, nb);
+            let m = current.iter().sum::<f64>() / nb as f64;
+            let var = current.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / (nb as f64 - 1.0);
+            assert_eq!(
+                level.std_error.to_bits(),
+                (var / nb as f64).sqrt().to_bits()
+            );
+            current = current
+                .chunks_exact(2)
+                .map(|p| 0.5 * (p[0] + p[1]))
+                .collect();
+        }
+        assert!(b.levels.len() >= 5);
     }
 
     #[test]

@@ -19,7 +19,7 @@
 //! units of their block-averaged combined standard error. |drift_z| ≲ 3 is consistent with a
 //! stationary count; a larger value says the run is too short or the pile still grows.
 
-use super::statistics::{block_average, BlockAverage, StatsError};
+use super::statistics::{block_average, block_average_owned, BlockAverage, StatsError};
 
 /// Result of the steady-state detection.
 #[derive(Clone, Debug, PartialEq)]
@@ -117,13 +117,31 @@ pub fn average_surface(
     samples: &[SurfaceSample],
     start_step: u64,
 ) -> Result<SurfaceAverages, StatsError> {
-    let used: Vec<&SurfaceSample> = samples.iter().filter(|s| s.step >= start_step).collect();
-    let angle: Vec<f64> = used.iter().map(|s| s.angle_deg).collect();
-    let rough: Vec<f64> = used.iter().map(|s| s.roughness_d).collect();
+    let used = || samples.iter().filter(|s| s.step >= start_step);
+    average_surface_series(
+        used().map(|s| s.angle_deg).collect(),
+        used().map(|s| s.roughness_d).collect(),
+    )
+}
+
+/// [`average_surface`] of the steady samples' angles (degrees) and roughnesses (mean
+/// diameters), given as two series of one length, which it consumes (no copy is made).
+///
+/// # Errors
+/// As [`average_surface`]; [`StatsError::InvalidArgument`] if the lengths differ.
+pub fn average_surface_series(
+    angle_deg: Vec<f64>,
+    roughness_d: Vec<f64>,
+) -> Result<SurfaceAverages, StatsError> {
+    if angle_deg.len() != roughness_d.len() {
+        return Err(StatsError::InvalidArgument(
+            "angle and roughness series differ in length",
+        ));
+    }
     Ok(SurfaceAverages {
-        samples: used.len(),
-        angle_deg: block_average(&angle)?,
-        roughness_d: block_average(&rough)?,
+        samples: angle_deg.len(),
+        angle_deg: block_average_owned(angle_deg)?,
+        roughness_d: block_average_owned(roughness_d)?,
     })
 }
 
