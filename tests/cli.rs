@@ -323,14 +323,17 @@ fn run_writes_a_summary_and_its_data() {
     copy_run(&second.join("other_run"));
     std::os::unix::fs::symlink(sweep.join("heap_run"), second.join("heap_run")).unwrap();
     let both = second.join("both");
-    let out = magpile()
-        .arg("report")
-        .arg(&sweep)
-        .arg(&second)
-        .arg("--out")
-        .arg(&both)
-        .output()
-        .unwrap();
+    let report_both = || {
+        magpile()
+            .arg("report")
+            .arg(&sweep)
+            .arg(&second)
+            .arg("--out")
+            .arg(&both)
+            .output()
+            .unwrap()
+    };
+    let out = report_both();
     assert_ok(&out);
     let report = std::fs::read_to_string(both.join("report.md")).unwrap();
     for name in ["heap_run", "tower_run", "other_run"] {
@@ -353,14 +356,7 @@ fn run_writes_a_summary_and_its_data() {
     // A different run under a name already taken.
     std::fs::remove_file(second.join("heap_run")).unwrap();
     copy_run(&second.join("heap_run"));
-    let out = magpile()
-        .arg("report")
-        .arg(&sweep)
-        .arg(&second)
-        .arg("--out")
-        .arg(&both)
-        .output()
-        .unwrap();
+    let out = report_both();
     assert_eq!(out.status.code(), Some(2));
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("two different runs are named heap_run"),
