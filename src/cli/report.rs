@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use magpile::measure::avalanches::Avalanche;
+use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS};
 use magpile::measure::statistics::{
     collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
     mean_duration_per_size, size_distribution,
@@ -135,19 +135,22 @@ fn load_runs(dir: &Path) -> Vec<Run> {
 /// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending) first falls through 0.75,
 /// halfway from s ∝ τ (slope 1) to s ∝ τ² (slope ½), linearly interpolated between the two
 /// bracketing f; or why there is none.
-fn transition_by_slope(slopes: &[(f64, f64)]) -> String {
+fn transition_by_slope(slopes: &[(f64, f64)]) -> (String, Option<(f64, f64)>) {
     const HALFWAY: f64 = 0.75;
     for w in slopes.windows(2) {
         let ((f1, s1), (f2, s2)) = (w[0], w[1]);
         if s1 >= HALFWAY && s2 < HALFWAY {
             let fc = f1 + (f2 - f1) * (s1 - HALFWAY) / (s1 - s2);
-            return format!(
-                "≈ {fc:.1}: the slope falls through 0.75 (halfway from s ∝ τ to s ∝ τ²) between \
-                 f = {f1} ({s1:.2}) and f = {f2} ({s2:.2}), linear interpolation"
+            return (
+                format!(
+                    "≈ {fc:.1}: the slope falls through 0.75 (halfway from s ∝ τ to s ∝ τ²) \
+                     between f = {f1} ({s1:.2}) and f = {f2} ({s2:.2}), linear interpolation"
+                ),
+                Some((f1, f2)),
             );
         }
     }
-    match (slopes.first(), slopes.last()) {
+    let text = match (slopes.first(), slopes.last()) {
         (Some(&(_, first)), Some(&(f_last, last))) if last >= HALFWAY => format!(
             "above the largest f run: the slope never falls through 0.75 (halfway from s ∝ τ to \
              s ∝ τ²); it goes from {first:.2} to {last:.2} at f = {f_last}"
@@ -156,23 +159,38 @@ fn transition_by_slope(slopes: &[(f64, f64)]) -> String {
             format!("below the smallest f run: the slope is already {first:.2} at f = {f0}")
         }
         _ => "n/a (no slope)".into(),
+    };
+    (text, None)
+}
+
+/// Whether the paper's f_c ≈ 7 lies in the bracket [f1, f2] where a transition estimate
+/// found the change; "no" when there is none although the runs span f = 7.
+fn fc_verdict(bracket: Option<(f64, f64)>, f_span: (f64, f64)) -> &'static str {
+    match bracket {
+        Some((f1, f2)) if f1 <= 7.0 && 7.0 <= f2 => "yes (f = 7 lies between the two f)",
+        Some(_) => "no",
+        None if f_span.0 <= 7.0 && 7.0 <= f_span.1 => "no",
+        None => "n/a (the runs do not span f = 7)",
     }
 }
 
 /// Where the size distribution changes form: the largest drop of the stretched-exponential
 /// γ between consecutive f (per f, ascending), or n/a with fewer than two fits.
-fn transition_by_size_gamma(gammas: &[(f64, f64)]) -> String {
+fn transition_by_size_gamma(gammas: &[(f64, f64)]) -> (String, Option<(f64, f64)>) {
     let drop = gammas
         .windows(2)
         .map(|w| (w[0], w[1], w[0].1 - w[1].1))
         .max_by(|a, b| a.2.total_cmp(&b.2));
     match drop {
-        Some(((f1, g1), (f2, g2), d)) if d > 0.0 => format!(
-            "between f = {f1} and f = {f2}: the largest drop of the size fit's γ ({g1:.2} → \
-             {g2:.2}); a small γ means no characteristic size"
+        Some(((f1, g1), (f2, g2), d)) if d > 0.0 => (
+            format!(
+                "between f = {f1} and f = {f2}: the largest drop of the size fit's γ ({g1:.2} → \
+                 {g2:.2}); a small γ means no characteristic size"
+            ),
+            Some((f1, f2)),
         ),
-        Some(_) => "n/a: the size fit's γ never drops".into(),
-        None => "n/a (fewer than two size fits)".into(),
+        Some(_) => ("n/a: the size fit's γ never drops".into(), None),
+        None => ("n/a (fewer than two size fits)".into(), None),
     }
 }
 
@@ -615,8 +633,9 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "![sizes](fig3_sizes.svg) ![durations](fig3_durations.svg)\n"
     );
     let _ = writeln!(md, "![scaled sizes](fig6_scaled_sizes.svg) ![scaled durations](fig7_scaled_durations.svg) ![duration vs size](duration_vs_size.svg)\n");
-    let _ = writeln!(md, "| f | avalanches | size fit γ | size x0 | duration fit γ | duration x0 (s) | log-log slope of ⟨τ⟩(s) |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "Fits of P(x) = P0·exp[−(x/x0)^γ] by maximum likelihood on 5 log bins per decade; dev/dof is the Poisson deviance per degree of freedom (≈ 1 when the form fits). The duration density *rises* up to about one gap threshold (3000 steps, 15 ms at 5 µs: an avalanche of two grains lasts less than one gap by definition), which no decreasing form can follow, so durations are also fitted over τ ≥ 3000 steps only. `examples/avalanche_gamma.rs` shows how γ at f = 0 moves with these choices (`runs/gamma/`).\n");
+    let _ = writeln!(md, "| f | avalanches | size fit γ | size x0 | dev/dof | duration fit γ, τ > 0 | duration x0 (s) | dev/dof | duration fit γ, τ ≥ 3000 steps | dev/dof | log-log slope of ⟨τ⟩(s) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     let mut sizes_plot = Plot {
         title: "Avalanche sizes (paper Fig. 3)".into(),
         x_label: "size s (particles)".into(),
@@ -658,6 +677,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         series: Vec::new(),
     };
     let mut gamma0 = None;
+    let mut duration_gamma0 = None;
+    let mut duration_tail_gamma0 = None;
     // Per f (ascending): the log-log slope of ⟨τ⟩(s) and the size fit's γ, for f_c below.
     let mut slopes: Vec<(f64, f64)> = Vec::new();
     let mut size_gammas: Vec<(f64, f64)> = Vec::new();
@@ -672,6 +693,21 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         let tfit = th
             .as_ref()
             .and_then(|h| fit_stretched_exponential_histogram(h).ok());
+        // Durations of at least one gap threshold: the decreasing tail.
+        let tail: Vec<Avalanche> = av
+            .iter()
+            .copied()
+            .filter(|a| a.duration_steps >= PAPER_GAP_THRESHOLD_STEPS)
+            .collect();
+        let tail_h = duration_distribution(&tail, 5.0).ok();
+        let tail_fit = tail_h
+            .as_ref()
+            .and_then(|h| fit_stretched_exponential_histogram(h).ok());
+        let dev = |x: &Option<magpile::measure::statistics::StretchedExponentialFit>| {
+            x.as_ref().map_or("n/a".into(), |x| {
+                format!("{:.2}", x.chi2 / x.dof.max(1) as f64)
+            })
+        };
         let md_size = mean_duration_per_size(av);
         let loglog: Vec<(f64, f64, f64)> = md_size
             .iter()
@@ -688,6 +724,12 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         };
         if f == 0.0 {
             gamma0 = sfit.as_ref().map(|x| (x.gamma, x.gamma_error));
+            duration_gamma0 = tfit
+                .as_ref()
+                .map(|x| (x.gamma, x.gamma_error, x.chi2 / x.dof.max(1) as f64));
+            duration_tail_gamma0 = tail_fit
+                .as_ref()
+                .map(|x| (x.gamma, x.gamma_error, x.chi2 / x.dof.max(1) as f64));
         }
         if let Some((slope, _)) = exponent {
             slopes.push((f, slope));
@@ -697,16 +739,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         }
         let _ = writeln!(
             md,
-            "| {f} | {} | {} | {} | {} | {} | {} |",
+            "| {f} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             av.len(),
             sfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             sfit.as_ref()
                 .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 3)),
+            dev(&sfit),
             tfit.as_ref()
                 .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
             tfit.as_ref()
                 .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 4)),
+            dev(&tfit),
+            tail_fit
+                .as_ref()
+                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
+            dev(&tail_fit),
             exponent.map_or("n/a".into(), |(s, e)| pm(s, e, 2)),
         );
         let pts = |h: &magpile::measure::statistics::Histogram| -> Vec<(f64, f64, f64)> {
@@ -787,6 +835,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                     });
                 }
             }
+            // The tail fit is of the density conditional on τ ≥ 3000 steps: scaled by the tail's
+            // share of the positive durations to lie on the whole distribution.
+            if let (Some(fit), Some(h), Some(all)) = (&tail_fit, &tail_h, &th) {
+                let share = h.normalization as f64 / all.normalization.max(1) as f64;
+                dur_plot.series.push(Series {
+                    label: format!("fit τ ≥ 3000 steps: γ = {:.2}", fit.gamma),
+                    points: h
+                        .bins
+                        .iter()
+                        .map(|b| (b.centre, share * fit.at(b.centre), 0.0))
+                        .collect(),
+                    color: "gray",
+                    line: true,
+                    markers: false,
+                });
+            }
         }
         dvs.series.push(Series {
             label: format!("f = {f}"),
@@ -827,22 +891,60 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
     }
     let _ = writeln!(md);
-    let _ = writeln!(md, "| quantity | paper | ours |");
-    let _ = writeln!(md, "|---|---|---|");
+    let within = |v: f64, e: f64| {
+        if (v - 0.43).abs() <= 2.0 * e {
+            "yes (within 2σ)"
+        } else {
+            "no"
+        }
+    };
+    let _ = writeln!(md, "| quantity | paper | ours | agrees |");
+    let _ = writeln!(md, "|---|---|---|---|");
     let _ = writeln!(
         md,
-        "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} |",
-        gamma0.map_or("n/a".into(), |(g, e)| pm(g, e, 3))
+        "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} | {} |",
+        gamma0.map_or("n/a".into(), |(g, e)| pm(g, e, 3)),
+        gamma0.map_or("n/a", |(g, e)| within(g, e))
     );
     let _ = writeln!(
         md,
-        "| regime transition f_c, from ⟨τ⟩(s) | ≈ 7 (s ∝ τ below, s ∝ τ² above) | {} |",
-        transition_by_slope(&slopes)
+        "| stretched exponent γ of P(τ) at f = 0, all τ > 0 | ≈ 0.43 | {} | {} |",
+        duration_gamma0.map_or("n/a".into(), |(g, e, d)| format!(
+            "{} (deviance/dof {d:.1})",
+            pm(g, e, 3)
+        )),
+        duration_gamma0.map_or("n/a".into(), |(g, e, d)| if d > 2.0 {
+            "no: the form does not fit (the density rises below 3000 steps)".to_string()
+        } else {
+            within(g, e).to_string()
+        })
     );
     let _ = writeln!(
         md,
-        "| regime transition f_c, from the form of P(s) | (a characteristic size below f_c) | {} |",
-        transition_by_size_gamma(&size_gammas)
+        "| stretched exponent γ of P(τ) at f = 0, τ ≥ 3000 steps | ≈ 0.43 | {} | {} |",
+        duration_tail_gamma0.map_or("n/a".into(), |(g, e, d)| format!(
+            "{} (deviance/dof {d:.1})",
+            pm(g, e, 3)
+        )),
+        duration_tail_gamma0.map_or("n/a", |(g, e, _)| within(g, e))
+    );
+    let span = |v: &[(f64, f64)]| {
+        (
+            v.first().map_or(f64::NAN, |p| p.0),
+            v.last().map_or(f64::NAN, |p| p.0),
+        )
+    };
+    let (text, bracket) = transition_by_slope(&slopes);
+    let _ = writeln!(
+        md,
+        "| regime transition f_c, from ⟨τ⟩(s) | ≈ 7 (s ∝ τ below, s ∝ τ² above) | {text} | {} |",
+        fc_verdict(bracket, span(&slopes))
+    );
+    let (text, bracket) = transition_by_size_gamma(&size_gammas);
+    let _ = writeln!(
+        md,
+        "| regime transition f_c, from the form of P(s) | (a characteristic size below f_c) | {text} | {} |",
+        fc_verdict(bracket, span(&size_gammas))
     );
     for (name, plot) in [
         ("fig3_sizes.svg", &sizes_plot),
@@ -864,20 +966,29 @@ mod tests {
     #[test]
     fn the_slope_transition_is_interpolated_where_it_crosses_halfway() {
         // 1.0 at f = 6, 0.5 at f = 10: halfway (0.75) at f = 8 exactly.
-        let text = transition_by_slope(&[(2.0, 1.1), (6.0, 1.0), (10.0, 0.5)]);
+        let (text, bracket) = transition_by_slope(&[(2.0, 1.1), (6.0, 1.0), (10.0, 0.5)]);
         assert!(text.starts_with("≈ 8.0:"), "{text}");
-        let text = transition_by_slope(&[(0.0, 1.0), (25.0, 0.8)]);
+        assert_eq!(bracket, Some((6.0, 10.0)));
+        assert!(fc_verdict(bracket, (2.0, 10.0)).starts_with("yes"));
+        let (text, bracket) = transition_by_slope(&[(0.0, 1.0), (25.0, 0.8)]);
         assert!(text.starts_with("above the largest f run"), "{text}");
-        let text = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
+        assert_eq!(fc_verdict(bracket, (0.0, 25.0)), "no");
+        assert!(fc_verdict(bracket, (0.0, 6.0)).starts_with("n/a"));
+        let (text, _) = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
         assert!(text.starts_with("below the smallest f run"), "{text}");
-        assert_eq!(transition_by_slope(&[]), "n/a (no slope)");
+        assert_eq!(transition_by_slope(&[]).0, "n/a (no slope)");
     }
 
     #[test]
     fn the_size_form_transition_is_the_largest_drop_of_gamma() {
-        let text = transition_by_size_gamma(&[(4.0, 1.5), (6.0, 1.2), (8.0, 0.85), (10.0, 0.15)]);
+        let (text, bracket) =
+            transition_by_size_gamma(&[(4.0, 1.5), (6.0, 1.2), (8.0, 0.85), (10.0, 0.15)]);
         assert!(text.starts_with("between f = 8 and f = 10"), "{text}");
-        assert!(transition_by_size_gamma(&[(0.0, 0.3), (2.0, 1.0)]).contains("never drops"));
-        assert!(transition_by_size_gamma(&[(0.0, 0.3)]).starts_with("n/a"));
+        // f = 7 is not between 8 and 10.
+        assert_eq!(fc_verdict(bracket, (4.0, 10.0)), "no");
+        assert!(transition_by_size_gamma(&[(0.0, 0.3), (2.0, 1.0)])
+            .0
+            .contains("never drops"));
+        assert!(transition_by_size_gamma(&[(0.0, 0.3)]).0.starts_with("n/a"));
     }
 }
