@@ -5,7 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS};
+use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S};
 use magpile::measure::statistics::{
     collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
     mean_duration_per_size, size_distribution,
@@ -70,6 +70,30 @@ impl Run {
     pub fn is_heap(&self) -> bool {
         let fill = self.shape().1;
         fill.is_nan() || fill >= 0.5
+    }
+
+    /// The steps of the outflow events of the steady state (`outflow.csv`), in order.
+    pub fn steady_outflow_steps(&self) -> Vec<u64> {
+        let start = self.num("steady_state_start_step");
+        let Ok(text) = std::fs::read_to_string(self.dir.join("outflow.csv")) else {
+            return Vec::new();
+        };
+        text.lines()
+            .skip(1)
+            .filter_map(|l| l.split(',').nth(1)?.trim().parse::<u64>().ok())
+            .filter(|&step| start.is_finite() && step as f64 >= start)
+            .collect()
+    }
+
+    /// The run's time step (s), from `config.txt` (the paper's 5 µs when it is absent).
+    pub fn time_step_s(&self) -> f64 {
+        std::fs::read_to_string(self.dir.join("config.txt"))
+            .ok()
+            .and_then(|t| {
+                t.lines()
+                    .find_map(|l| l.strip_prefix("time_step = ")?.trim().parse().ok())
+            })
+            .unwrap_or(PAPER_TIME_STEP_S)
     }
 
     /// The avalanches that started in the steady state.
@@ -621,11 +645,23 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     };
     let rs = of_set(&main_set);
     let mut by_force: BTreeMap<i64, Vec<Avalanche>> = BTreeMap::new();
+    // Per f: the gaps (s) between consecutive outflow events of one avalanche, pooled over
+    // the runs (never across two runs).
+    let mut inner_gaps: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for r in &rs {
+        let key = (r.num("f") * 1000.0).round() as i64;
         by_force
-            .entry((r.num("f") * 1000.0).round() as i64)
+            .entry(key)
             .or_default()
             .extend(r.steady_avalanches());
+        let (steps, dt) = (r.steady_outflow_steps(), r.time_step_s());
+        inner_gaps.entry(key).or_default().extend(
+            steps
+                .windows(2)
+                .map(|w| w[1] - w[0])
+                .filter(|&g| g < PAPER_GAP_THRESHOLD_STEPS)
+                .map(|g| g as f64 * dt),
+        );
     }
     let _ = writeln!(md, "\n## Avalanche statistics, set ({main_set})\n");
     let _ = writeln!(
@@ -888,6 +924,35 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             )),
             gaps / tau,
             grains / tau
+        );
+    }
+    let _ = writeln!(
+        md,
+        "\n### Why the flow levels off: the outflow inside avalanches\n"
+    );
+    let _ = writeln!(md, "The gaps between consecutive grains of one avalanche (consecutive outflow events less than one gap threshold apart), pooled over the runs of each f. A flow that grows with f needs grains to leave closer together: in a single file, faster; or several at once, as chains. The last column is the share of gaps below 1 ms (at 0.5 m/s a grain moves 0.6 D̄ in 1 ms): grains leaving together.\n");
+    let _ = writeln!(md, "| f | gaps | median gap (ms) | 1 / mean gap (1/s) | gaps < 1 ms | mean of the gaps ≥ 1 ms (ms) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for (fk, gaps) in &inner_gaps {
+        if gaps.is_empty() {
+            continue;
+        }
+        let mut sorted = gaps.clone();
+        sorted.sort_unstable_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        let mean = sorted.iter().sum::<f64>() / sorted.len() as f64;
+        let n_close = sorted.iter().filter(|&&g| g < 1e-3).count();
+        let far = &sorted[n_close..];
+        let far_mean = far.iter().sum::<f64>() / far.len().max(1) as f64;
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.2} | {:.0} | {:.2} | {:.2} |",
+            *fk as f64 / 1000.0,
+            sorted.len(),
+            median * 1e3,
+            1.0 / mean,
+            n_close as f64 / sorted.len() as f64,
+            far_mean * 1e3
         );
     }
     let _ = writeln!(md);
