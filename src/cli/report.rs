@@ -311,7 +311,8 @@ fn write(path: PathBuf, text: &str) -> Result<(), String> {
     std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
-/// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`.
+/// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`;
+/// the error is the larger of the combined within-run errors and the seeds' sd/√n.
 fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
     let mut groups: BTreeMap<i64, Vec<&Run>> = BTreeMap::new();
     for r in runs {
@@ -333,14 +334,24 @@ fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
             }
             let n = vals.len() as f64;
             let mean = vals.iter().map(|v| v.0).sum::<f64>() / n;
-            // Independent seeds: combine the within-run errors.
-            let e = (vals
+            // Independent seeds: the within-run errors combined, or the seeds' own scatter
+            // (sd/√n) if that is larger. It usually is: each seed freezes its own random base
+            // on the sticky bottom for the whole run, a quenched disorder that the within-run
+            // (block-averaged) error cannot see (two f = 0 seeds of set (a): 17.79 ± 0.11° and
+            // 20.10 ± 0.11°).
+            let within = (vals
                 .iter()
                 .map(|v| if v.1.is_finite() { v.1 * v.1 } else { 0.0 })
                 .sum::<f64>())
             .sqrt()
                 / n;
-            Some((f as f64 / 1000.0, mean, e))
+            let scatter = if vals.len() >= 2 {
+                let var = vals.iter().map(|v| (v.0 - mean).powi(2)).sum::<f64>() / (n - 1.0);
+                (var / n).sqrt()
+            } else {
+                0.0
+            };
+            Some((f as f64 / 1000.0, mean, within.max(scatter)))
         })
         .collect()
 }
@@ -1042,6 +1053,38 @@ mod tests {
         let (text, _) = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
         assert!(text.starts_with("below the smallest f run"), "{text}");
         assert_eq!(transition_by_slope(&[]).0, "n/a (no slope)");
+    }
+
+    #[test]
+    fn seeds_of_one_f_carry_the_larger_of_their_errors_and_their_scatter() {
+        let run = |seed: &str, angle: &str| Run {
+            name: format!("f0_seta_seed{seed}"),
+            dir: PathBuf::from("/nonexistent"),
+            values: [
+                ("f", "0"),
+                ("seed", seed),
+                ("angle", angle),
+                ("err", "0.11"),
+            ]
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect(),
+        };
+        // The two f = 0 seeds of set (a): sd/√2 = |20.10 − 17.79|/2 = 1.155, far above the
+        // combined within-run error 0.11/√2 = 0.078.
+        let (a, b) = (run("1", "17.79"), run("2", "20.10"));
+        let points = by_f(&[&a, &b], "angle", "err");
+        assert_eq!(points.len(), 1);
+        let (f, mean, e) = points[0];
+        assert_eq!(f, 0.0);
+        assert!((mean - 18.945).abs() < 1e-12, "{mean}");
+        assert!((e - 1.155).abs() < 1e-12, "{e}");
+        // Agreeing seeds keep the within-run error: 0.11/√2.
+        let c = run("3", "17.80");
+        let (_, _, e) = by_f(&[&a, &c], "angle", "err")[0];
+        assert!((e - 0.11 / 2f64.sqrt()).abs() < 1e-12, "{e}");
+        // One seed: its own error.
+        assert_eq!(by_f(&[&a], "angle", "err")[0].2, 0.11);
     }
 
     #[test]
