@@ -335,10 +335,11 @@ fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
             let n = vals.len() as f64;
             let mean = vals.iter().map(|v| v.0).sum::<f64>() / n;
             // Independent seeds: the within-run errors combined, or the seeds' own scatter
-            // (sd/√n) if that is larger. It usually is: each seed freezes its own random base
-            // on the sticky bottom for the whole run, a quenched disorder that the within-run
-            // (block-averaged) error cannot see (two f = 0 seeds of set (a): 17.79 ± 0.11° and
-            // 20.10 ± 0.11°).
+            // (sd/√n) if that is larger. It usually is: a seed's pile keeps what it built early
+            // (the grains frozen on the sticky bottom, and the static core under the flowing
+            // layer) for the whole run, a quenched disorder that the within-run (block-averaged)
+            // error cannot see. Two f = 0 seeds of set (a): 17.79 ± 0.11° and 20.10 ± 0.11°,
+            // each steady over the whole run (seed 2's sixths: 19.84–20.59°).
             let within = (vals
                 .iter()
                 .map(|v| if v.1.is_finite() { v.1 * v.1 } else { 0.0 })
