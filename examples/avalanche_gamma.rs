@@ -15,9 +15,9 @@
 //!   and a duration distribution has none: their duration is 0);
 //! * 5 (the report's) or 20 bins per decade;
 //! * durations: all positive ones (the report's fit), and only those at least one gap
-//!   threshold long. Below the threshold the duration density *rises* (an avalanche of two
-//!   grains lasts less than one gap by definition, so short durations are a sum of
-//!   sub-threshold gaps), which no decreasing P0·exp[−(τ/τ0)^γ] can follow.
+//!   threshold long. Below the threshold the duration density is flat with a hump at
+//!   2–15 ms (an avalanche of two grains lasts less than one gap by definition, so short
+//!   durations are sums of sub-threshold gaps), a shape P0·exp[−(τ/τ0)^γ] cannot follow.
 //!
 //! The deviance per degree of freedom says whether the form fits at all: for a form that
 //! fits, it is ≈ 1; a γ that moves with the range is the sign of one that does not.

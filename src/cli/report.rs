@@ -681,7 +681,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "![sizes](fig3_sizes.svg) ![durations](fig3_durations.svg)\n"
     );
     let _ = writeln!(md, "![scaled sizes](fig6_scaled_sizes.svg) ![scaled durations](fig7_scaled_durations.svg) ![duration vs size](duration_vs_size.svg)\n");
-    let _ = writeln!(md, "Fits of P(x) = P0·exp[−(x/x0)^γ] by maximum likelihood on 5 log bins per decade; dev/dof is the Poisson deviance per degree of freedom (≈ 1 when the form fits). The duration density *rises* up to about one gap threshold (3000 steps, 15 ms at 5 µs: an avalanche of two grains lasts less than one gap by definition), which no decreasing form can follow, so durations are also fitted over τ ≥ 3000 steps only. `examples/avalanche_gamma.rs` shows how γ at f = 0 moves with these choices (`runs/gamma/`).\n");
+    let _ = writeln!(md, "Fits of P(x) = P0·exp[−(x/x0)^γ] by maximum likelihood on 5 log bins per decade; dev/dof is the Poisson deviance per degree of freedom (≈ 1 when the form fits). The duration density is flat, with a hump at 2–15 ms, up to about one gap threshold (3000 steps, 15 ms at 5 µs: an avalanche of two grains lasts less than one gap by definition), a shape the stretched exponential cannot follow, so durations are also fitted over τ ≥ 3000 steps only. `examples/avalanche_gamma.rs` shows how γ at f = 0 moves with these choices (`runs/gamma/`).\n");
     let _ = writeln!(md, "| f | avalanches | size fit γ | size x0 | dev/dof | duration fit γ, τ > 0 | duration x0 (s) | dev/dof | duration fit γ, τ ≥ 3000 steps | dev/dof | log-log slope of ⟨τ⟩(s) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     let mut sizes_plot = Plot {
@@ -991,7 +991,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             pm(g, e, 3)
         )),
         duration_gamma0.map_or("n/a".into(), |(g, e, d)| if d > 2.0 {
-            "no: the form does not fit (the density rises below 3000 steps)".to_string()
+            "no: the form does not fit (the density has a hump below 3000 steps)".to_string()
         } else {
             within(g, e).to_string()
         })
