@@ -139,33 +139,54 @@ fn pile_matches_lammps_statistically() {
         );
         // The peers' final snapshots, with the direction peer_pile.c expects: YADE's static
         // friction makes a steeper pile, LIGGGHTS's weak slip damping a flatter one; those two
-        // are checked one-sided (3 sd of magpile's seeds, times sqrt(1 + 1/n) for the mean's
-        // error). A single snapshot's angle scatters with the avalanches; the LAMMPS runs share
-        // magpile's friction law and are printed only (docs/peers.md, benchmark 4).
-        let tol = 3.0 * sd * (1.0 + 1.0 / n).sqrt();
+        // are checked one-sided: the mean of a peer's k draws (`_draw<k>` files beside draw 1's)
+        // against 3 sd of magpile's seeds times sqrt(1/k + 1/n), the standard error of the
+        // difference of the two means. A single snapshot's angle scatters with the avalanches;
+        // the LAMMPS runs share magpile's friction law and are printed only (docs/peers.md,
+        // benchmark 4).
         for (peer, expect) in [
             ("lammps-gs", 0),
             ("lammps", 0),
             ("yade", 1),
             ("liggghts", -1),
         ] {
-            let file = reference.join(format!("pile_{set}_{peer}{fsuffix}_final.txt"));
-            if file.exists() {
-                let angle = angle_of_repose(&read_disks(&file));
-                println!("set ({set}) f = {f} angle of repose (deg): {peer} {angle:.2}");
-                let ok = match expect {
-                    1 => angle >= mean - tol,
-                    -1 => angle <= mean + tol,
-                    _ => true,
-                };
-                if !ok {
-                    println!(
-                        "  {peer}: {angle:.2} deg against magpile's {mean:.2} +- {sd:.2}: \
-                         not {} (tolerance {tol:.2})",
-                        if expect > 0 { "steeper" } else { "flatter" }
-                    );
-                    failed.push(format!("set ({set}) f = {f} angle of repose of {peer}"));
-                }
+            let peer_angles: Vec<f64> = (1..=8)
+                .map(|k| {
+                    let draw = if k == 1 {
+                        String::new()
+                    } else {
+                        format!("_draw{k}")
+                    };
+                    reference.join(format!("pile_{set}_{peer}{fsuffix}{draw}_final.txt"))
+                })
+                .filter(|file| file.exists())
+                .map(|file| angle_of_repose(&read_disks(&file)))
+                .collect();
+            if peer_angles.is_empty() {
+                continue;
+            }
+            let k = peer_angles.len() as f64;
+            let angle = peer_angles.iter().sum::<f64>() / k;
+            println!(
+                "set ({set}) f = {f} angle of repose (deg): {peer} {:?}, mean {angle:.2}",
+                peer_angles
+                    .iter()
+                    .map(|a| format!("{a:.2}"))
+                    .collect::<Vec<_>>()
+            );
+            let tol = 3.0 * sd * (1.0 / k + 1.0 / n).sqrt();
+            let ok = match expect {
+                1 => angle >= mean - tol,
+                -1 => angle <= mean + tol,
+                _ => true,
+            };
+            if !ok {
+                println!(
+                    "  {peer}: {angle:.2} deg against magpile's {mean:.2} +- {sd:.2}: \
+                     not {} (tolerance {tol:.2})",
+                    if expect > 0 { "steeper" } else { "flatter" }
+                );
+                failed.push(format!("set ({set}) f = {f} angle of repose of {peer}"));
             }
         }
     }
@@ -177,26 +198,23 @@ fn pile_matches_lammps_statistically() {
 
 /// Measures the angle of repose of "x y r" snapshot files with magpile's analysis:
 /// `PEERS_SNAPSHOTS=a.txt:b.txt cargo test --release --test peers -- --ignored
-/// angle_of_repose_of_snapshots --nocapture` (default: the committed LAMMPS snapshots).
+/// angle_of_repose_of_snapshots --nocapture` (default: every committed peer pile snapshot).
 #[test]
 #[ignore]
 fn angle_of_repose_of_snapshots() {
     let list = std::env::var("PEERS_SNAPSHOTS").unwrap_or_else(|_| {
-        let r = root().join("ctests/peers/reference");
-        [
-            "pile_a_lammps_final.txt",
-            "pile_a_lammps-gs_final.txt",
-            "pile_b_lammps-gs_final.txt",
-            "pile_a_lammps-gs-f6_final.txt",
-            "pile_a_yade_final.txt",
-            "pile_a_liggghts_final.txt",
-        ]
-        .iter()
-        .map(|f| r.join(f))
-        .filter(|p| p.exists())
-        .map(|p| p.to_string_lossy().into_owned())
-        .collect::<Vec<_>>()
-        .join(":")
+        let mut files: Vec<String> = std::fs::read_dir(root().join("ctests/peers/reference"))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| {
+                p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.starts_with("pile_") && n.ends_with("_final.txt"))
+            })
+            .map(|p| p.to_string_lossy().into_owned())
+            .collect();
+        files.sort();
+        files.join(":")
     });
     for file in list.split(':').filter(|f| !f.is_empty()) {
         let disks = read_disks(Path::new(file));

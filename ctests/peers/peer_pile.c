@@ -15,6 +15,10 @@
  *   liggghts   (set a, f = 0) tangential no_history, slip damping ~12 times weaker than
  *              gamma_t at rest: a weaker pile, one-sided.
  *
+ * A peer case may have several runs, draws of the insertions with other random seeds
+ * (run_peers.py's PEERS_PILE_DRAW=k: pile_<set>_<peer>[-f<f>]_draw<k>_series.txt beside draw 1's
+ * file without the suffix); the mean of its draws is compared with magpile's mean.
+ *
  *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b] [f]
  *
  * With a prefix, each seed's final state is written to <prefix>_<seed>.txt as "x y r" lines
@@ -23,6 +27,7 @@
 #include "peer_ref.h"
 
 #define MAXSEEDS 8
+#define MAXDRAWS 8
 #define NQ 4
 #define MAXN 20000
 
@@ -71,23 +76,27 @@ int main(int argc, char **argv) {
     static const char *LABEL[NRUNS] = {"lammps gamma@rest", "lammps gamma@impact", "yade",
                                        "liggghts"};
     static const int EXPECT[NRUNS] = {0, +1, -1, +1};
-    char variants[NRUNS][96];
-    for (int w = 0; w < NRUNS; w++)
-        snprintf(variants[w], sizeof variants[w], "pile_%c_%s%s_series.txt", set, PEER[w],
-                 fsuffix);
-
-    double lq[NRUNS][NQ];
+    /* lq[w][d]: draw d + 1 of peer case w; have[w]: how many draws were found. */
+    static double lq[NRUNS][MAXDRAWS][NQ];
     int have[NRUNS] = {0};
     long insertions = 0;
     for (int w = 0; w < NRUNS; w++) {
-        long ins = load_series(dir, variants[w], lq[w]);
-        if (ins == 0) continue;
-        if (insertions && ins != insertions) {
-            printf("%s: %ld insertions, not %ld: skipped\n", variants[w], ins, insertions);
-            continue;
+        for (int d = 0; d < MAXDRAWS; d++) {
+            char file[128];
+            if (d == 0)
+                snprintf(file, sizeof file, "pile_%c_%s%s_series.txt", set, PEER[w], fsuffix);
+            else
+                snprintf(file, sizeof file, "pile_%c_%s%s_draw%d_series.txt", set, PEER[w],
+                         fsuffix, d + 1);
+            long ins = load_series(dir, file, lq[w][have[w]]);
+            if (ins == 0) continue;
+            if (insertions && ins != insertions) {
+                printf("%s: %ld insertions, not %ld: skipped\n", file, ins, insertions);
+                continue;
+            }
+            insertions = ins;
+            have[w]++;
         }
-        insertions = ins;
-        have[w] = 1;
     }
     if (!insertions) {
         printf("peers: no reference file pile_%c_<peer>%s_series.txt, compared nothing\n", set,
@@ -141,31 +150,62 @@ int main(int argc, char **argv) {
     printf("%-31s | %-19s", "quantity", "magpile mean +- sd");
     for (int w = 0; w < NRUNS; w++)
         if (have[w]) printf(" | %19s", LABEL[w]);
+    printf("\n%-31s | %-19s", "", "");
+    for (int w = 0; w < NRUNS; w++)
+        if (have[w]) {
+            char label[32];
+            snprintf(label, sizeof label, have[w] > 1 ? "mean of %d draws" : "%d draw", have[w]);
+            printf(" | %19s", label);
+        }
     printf("\n");
     for (int q = 0; q < NQ; q++) {
         double m = 0, v = 0;
         for (int s = 0; s < seeds; s++) m += mq[s][q] / seeds;
         for (int s = 0; s < seeds; s++) v += (mq[s][q] - m) * (mq[s][q] - m) / (seeds - 1);
         double sd = sqrt(v);
+        /* Each peer case: the mean and sd of its draws. */
+        double pm[NRUNS] = {0}, psd[NRUNS] = {0};
+        for (int w = 0; w < NRUNS; w++) {
+            for (int d = 0; d < have[w]; d++) pm[w] += lq[w][d][q] / have[w];
+            for (int d = 0; d < have[w] && have[w] > 1; d++)
+                psd[w] += (lq[w][d][q] - pm[w]) * (lq[w][d][q] - pm[w]) / (have[w] - 1);
+            psd[w] = sqrt(psd[w]);
+        }
         printf("%-31s | %8.1f +- %-7.1f", NAMES[q], m, sd);
         for (int w = 0; w < NRUNS; w++)
-            if (have[w]) printf(" | %19.1f", lq[w][q]);
+            if (have[w]) printf(" | %19.1f", pm[w]);
         printf("\n%-31s   magpile seeds:", "");
         for (int s = 0; s < seeds; s++) printf(" %.0f", mq[s][q]);
+        for (int w = 0; w < NRUNS; w++) {
+            if (have[w] < 2) continue;
+            printf("; %s draws:", PEER[w]);
+            for (int d = 0; d < have[w]; d++) printf(" %.0f", lq[w][d][q]);
+            printf(" (sd %.1f)", psd[w]);
+        }
         printf("\n");
-        /* One peer run against the scatter of magpile's seeds. LAMMPS shares the contact law,
+        /* A peer's runs against the scatter of magpile's seeds. LAMMPS shares the contact law,
          * walls, sticky bottom, insertion and removal rules (and at f > 0 the dipole forces,
          * with LAMMPS's dipole torque removed); it differs in the slip damping's dependence on
          * the contact radius, its single damping eta for all grain sizes, and the random
          * streams. YADE and LIGGGHTS share the geometry, the rules, the grains inserted (the
          * draws of LAMMPS's run) and the elastic law, not the damping or friction laws
-         * (docs/peers.md). The peer value must lie within 3 sd of magpile's mean (times
-         * sqrt(1 + 1/seeds) for the mean's own error), with a floor of 3 grains for
-         * quantities that hardly scatter. The sd of n seeds is itself uncertain by about
-         * 1/sqrt(2(n - 1)): ~50 % with 3 seeds, ~32 % with the 6 that tests/peers.rs uses, so
-         * this catches gross disagreements only; docs/peers.md reads the numbers. */
-        double tol = 3.0 * sd * sqrt(1.0 + 1.0 / seeds);
-        if (tol < 3.0) tol = 3.0;
+         * (docs/peers.md). The mean of the peer's k draws must lie within 3 standard errors
+         * of the difference of two means, 3 sd sqrt(1/k + 1/seeds) (one draw: the 3 sd
+         * sqrt(1 + 1/seeds) of a single run), with a floor of 3 grains for quantities that
+         * hardly scatter. sd is magpile's seeds' sd; with two or more draws, the pooled sd of
+         * seeds and draws (the same scatter if the codes agree, which is what is tested). The
+         * sd of n runs is itself uncertain by about 1/sqrt(2(n - 1)): ~32 % with the 6 seeds
+         * that tests/peers.rs uses, so this catches gross disagreements only; more draws
+         * narrow it as 1/sqrt(k). docs/peers.md reads the numbers. */
+        double tolw[NRUNS];
+        for (int w = 0; w < NRUNS; w++) {
+            double s_pool = sd;
+            if (have[w] > 1)
+                s_pool = sqrt(((seeds - 1) * sd * sd + (have[w] - 1) * psd[w] * psd[w]) /
+                              (seeds + have[w] - 2));
+            tolw[w] = have[w] ? 3.0 * s_pool * sqrt(1.0 / have[w] + 1.0 / seeds) : 0.0;
+            if (tolw[w] < 3.0) tolw[w] = 3.0;
+        }
         /* The first outflow (q = 3, -1 = none yet) is a number only where every run had one:
          * a short f > 0 pile may end before it spills (a mean of -1s and insertion numbers
          * means nothing). Then it is only printed; a peer run that spilled more than 3 grains
@@ -175,7 +215,8 @@ int main(int argc, char **argv) {
             for (int s = 0; s < seeds; s++)
                 if (mq[s][3] < 0) comparable = 0;
             for (int w = 0; w < NRUNS; w++)
-                if (have[w] && lq[w][3] < 0) comparable = 0;
+                for (int d = 0; d < have[w]; d++)
+                    if (lq[w][d][3] < 0) comparable = 0;
             if (!comparable) printf("%-31s   (not compared: some run had no outflow)\n", "");
         }
         /* A weaker pile holds fewer grains and spills more and earlier (WEAKER[q]: the sign of
@@ -186,7 +227,7 @@ int main(int argc, char **argv) {
         for (int w = 0; w < NRUNS; w++) {
             if (!have[w] || !comparable) continue;
             int dir = WEAKER[q] * EXPECT[w]; /* expected sign of (peer - magpile), 0: none */
-            double dev = lq[w][q] - m;
+            double dev = pm[w] - m, tol = tolw[w];
             int ok = dir < 0 ? dev <= tol : dir > 0 ? -dev <= tol : fabs(dev) <= tol;
             if (!ok)
                 printf("%-31s   %s: %+.1f from magpile's mean, tolerance %.1f (%s)\n", "", PEER[w],

@@ -492,7 +492,14 @@ def lammps_dipoles(exe, work):
 # ----------------------------------------------------------------------------- pile
 
 PILE_INSERTIONS = int(os.environ.get("PEERS_PILE_INSERTIONS", "1000"))
-PILE_SEED = 20051
+# PEERS_PILE_DRAW=k (default 1) runs the k-th draw of the insertions: random seed 20051 + k - 1,
+# reference files with "_draw<k>" before "_series"/"_final" for k >= 2 (peer_pile.c averages
+# every draw it finds and compares the mean with magpile's seeds).
+PILE_DRAW = int(os.environ.get("PEERS_PILE_DRAW", "1"))
+if not 1 <= PILE_DRAW <= 8:
+    raise SystemExit("PEERS_PILE_DRAW must be 1 to 8 (peer_pile.c reads up to 8 draws)")
+PILE_SEED = 20051 + PILE_DRAW - 1
+DRAW_SUFFIX = "" if PILE_DRAW == 1 else f"_draw{PILE_DRAW}"
 
 
 def lammps_xgt_static():
@@ -555,7 +562,8 @@ def lammps_pile(exe, work):
         p = subprocess.run(cmd, cwd=work, env=env, stdout=f, stderr=subprocess.STDOUT)
     if p.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} failed; see {work}/pile.out")
-    notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"]
+    notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000",
+             f"draw {PILE_DRAW} of the insertions (random seed {PILE_SEED})"]
     if force_ratio > 0:
         removed, left, spin, nspin = open(params["out"] + "_torque.txt").read().split()
         notes.append(f"f = {force_ratio:g}: LAMMPS's dipole torque removed every step (pile.py); largest "
@@ -567,9 +575,9 @@ def lammps_pile(exe, work):
     shown = {k: v for k, v in params.items() if k not in ("out", "log")}
     commands = ["PEERS_PARAMS=<json of the params below> LD_LIBRARY_PATH=<dir with liblammps.so> "
                 + shorten(cmd, work)]
-    write_reference(f"pile_{pile_set}_lammps{suffix}_series.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_{pile_set}_lammps{suffix}{DRAW_SUFFIX}_series.txt", "lammps", version, commands, shown,
                     ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
-    write_reference(f"pile_{pile_set}_lammps{suffix}_final.txt", "lammps", version, commands, shown,
+    write_reference(f"pile_{pile_set}_lammps{suffix}{DRAW_SUFFIX}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
 
@@ -605,9 +613,9 @@ def pile_common():
 
 def write_pile(peer, version, commands, shown, series, final, notes):
     notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"] + list(notes)
-    write_reference(f"pile_a_{peer}_series.txt", peer, version, commands, shown,
+    write_reference(f"pile_a_{peer}{DRAW_SUFFIX}_series.txt", peer, version, commands, shown,
                     ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
-    write_reference(f"pile_a_{peer}_final.txt", peer, version, commands, shown,
+    write_reference(f"pile_a_{peer}{DRAW_SUFFIX}_final.txt", peer, version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
 
