@@ -546,6 +546,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "![angle](fig2_angle.svg) ![roughness](fig2_roughness.svg) ![flow](fig5_flow.svg)\n"
     );
+    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which underestimates the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run. The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value.\n");
     let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
     let _ = writeln!(md, "|---|---|---|---|");
     let mut angle_at_0: BTreeMap<String, (f64, f64)> = BTreeMap::new();
