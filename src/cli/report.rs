@@ -218,6 +218,11 @@ fn transition_by_size_gamma(gammas: &[(f64, f64)]) -> (String, Option<(f64, f64)
     }
 }
 
+/// Poisson deviance per degree of freedom above which a fitted form is said not to fit: for a
+/// true model the deviance of ~10 well-filled bins is distributed like χ² with 10 degrees of
+/// freedom, which exceeds 2 × 10 with probability 0.03.
+const FORM_REJECTED_ABOVE: f64 = 2.0;
+
 /// Weighted (1/σ²) least-squares line: (intercept, slope, slope error, intercept error).
 /// Points without a finite positive error get the mean error.
 fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
@@ -772,7 +777,9 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             weighted_line(&pts).map(|l| (l.1, l.2))
         };
         if f == 0.0 {
-            gamma0 = sfit.as_ref().map(|x| (x.gamma, x.gamma_error));
+            gamma0 = sfit
+                .as_ref()
+                .map(|x| (x.gamma, x.gamma_error, x.chi2 / x.dof.max(1) as f64));
             duration_gamma0 = tfit
                 .as_ref()
                 .map(|x| (x.gamma, x.gamma_error, x.chi2 / x.dof.max(1) as f64));
@@ -981,8 +988,15 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let _ = writeln!(
         md,
         "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} | {} |",
-        gamma0.map_or("n/a".into(), |(g, e)| pm(g, e, 3)),
-        gamma0.map_or("n/a", |(g, e)| within(g, e))
+        gamma0.map_or("n/a".into(), |(g, e, d)| format!(
+            "{} (deviance/dof {d:.1})",
+            pm(g, e, 3)
+        )),
+        gamma0.map_or("n/a".into(), |(g, e, d)| if d > FORM_REJECTED_ABOVE {
+            "no: the form does not fit these sizes".to_string()
+        } else {
+            within(g, e).to_string()
+        })
     );
     let _ = writeln!(
         md,
@@ -991,7 +1005,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             "{} (deviance/dof {d:.1})",
             pm(g, e, 3)
         )),
-        duration_gamma0.map_or("n/a".into(), |(g, e, d)| if d > 2.0 {
+        duration_gamma0.map_or("n/a".into(), |(g, e, d)| if d > FORM_REJECTED_ABOVE {
             "no: the form does not fit (the density has a hump below 3000 steps)".to_string()
         } else {
             within(g, e).to_string()
