@@ -985,40 +985,36 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     };
     let _ = writeln!(md, "| quantity | paper | ours | agrees |");
     let _ = writeln!(md, "|---|---|---|---|");
-    let _ = writeln!(
-        md,
-        "| stretched exponent γ of P(s) at f = 0 | ≈ 0.43 | {} | {} |",
-        gamma0.map_or("n/a".into(), |(g, e, d)| format!(
-            "{} (deviance/dof {d:.1})",
-            pm(g, e, 3)
-        )),
-        gamma0.map_or("n/a".into(), |(g, e, d)| if d > FORM_REJECTED_ABOVE {
-            "no: the form does not fit these sizes".to_string()
-        } else {
-            within(g, e).to_string()
-        })
+    // One row per fit (γ, its error, deviance/dof): a fit whose form is rejected is not
+    // compared with the paper.
+    let mut gamma_row = |quantity: &str, fit: Option<(f64, f64, f64)>, why: &str| {
+        let (ours, agrees) = match fit {
+            None => ("n/a".to_string(), "n/a".to_string()),
+            Some((g, e, d)) => (
+                format!("{} (deviance/dof {d:.1})", pm(g, e, 3)),
+                if d > FORM_REJECTED_ABOVE {
+                    format!("no: the form does not fit {why}")
+                } else {
+                    within(g, e).to_string()
+                },
+            ),
+        };
+        let _ = writeln!(md, "| {quantity} | ≈ 0.43 | {ours} | {agrees} |");
+    };
+    gamma_row(
+        "stretched exponent γ of P(s) at f = 0",
+        gamma0,
+        "these sizes",
     );
-    let _ = writeln!(
-        md,
-        "| stretched exponent γ of P(τ) at f = 0, all τ > 0 | ≈ 0.43 | {} | {} |",
-        duration_gamma0.map_or("n/a".into(), |(g, e, d)| format!(
-            "{} (deviance/dof {d:.1})",
-            pm(g, e, 3)
-        )),
-        duration_gamma0.map_or("n/a".into(), |(g, e, d)| if d > FORM_REJECTED_ABOVE {
-            "no: the form does not fit (the density has a hump below 3000 steps)".to_string()
-        } else {
-            within(g, e).to_string()
-        })
+    gamma_row(
+        "stretched exponent γ of P(τ) at f = 0, all τ > 0",
+        duration_gamma0,
+        "(the density has a hump below 3000 steps)",
     );
-    let _ = writeln!(
-        md,
-        "| stretched exponent γ of P(τ) at f = 0, τ ≥ 3000 steps | ≈ 0.43 | {} | {} |",
-        duration_tail_gamma0.map_or("n/a".into(), |(g, e, d)| format!(
-            "{} (deviance/dof {d:.1})",
-            pm(g, e, 3)
-        )),
-        duration_tail_gamma0.map_or("n/a", |(g, e, _)| within(g, e))
+    gamma_row(
+        "stretched exponent γ of P(τ) at f = 0, τ ≥ 3000 steps",
+        duration_tail_gamma0,
+        "these durations",
     );
     let span = |v: &[(f64, f64)]| {
         (
