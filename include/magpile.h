@@ -593,7 +593,7 @@ typedef struct magpile_contact {
 #define MAGPILE_INVALID_ARGUMENT 2
 
 /**
- * A particle would lie inside a wall or below the bottom.
+ * A particle would lie inside a wall or touching the bottom.
  */
 #define MAGPILE_OUTSIDE_BOX 3
 
@@ -871,7 +871,7 @@ void magpile_sim_free(struct magpile_sim *sim);
 /**
  * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
  * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
- * inside a wall or below the bottom, `MAGPILE_OVERLAP` on another grain.
+ * inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
  *
  * # Safety
  * `sim` a live handle or NULL; `id` NULL or writable.

@@ -7,7 +7,7 @@ use std::fmt;
 pub enum Error {
     /// A configuration or input value is NaN, infinite, out of range or inconsistent.
     InvalidArgument(String),
-    /// A particle would be placed outside the box (inside a wall or below the bottom).
+    /// A particle would be placed outside the box (inside a wall or touching the bottom).
     OutsideBox(String),
     /// A particle would overlap a particle that is already there.
     Overlap(String),

@@ -259,7 +259,9 @@ impl World {
     }
 
     /// Adds a grain; fails if a value is not finite, the diameter not positive, the grain lies
-    /// inside a wall or below the bottom, or it overlaps a grain already there.
+    /// inside a wall or touches the bottom, or it overlaps a grain already there. (The bottom
+    /// is a segment: a grain more than its radius under it, past the open right end, is
+    /// outside it.)
     pub fn add_particle(&mut self, s: ParticleSpec) -> Result<ParticleId> {
         validate_grain([s.x, s.y, s.vx, s.vy, s.omega], s.diameter)?;
         let r = 0.5 * s.diameter;
@@ -273,7 +275,7 @@ impl World {
             && walls::bottom_contact(s.x, s.y, r, self.d.bottom_length).overlap > 0.0
         {
             return Err(Error::OutsideBox(format!(
-                "grain at (x, y) = ({}, {}) m with radius {r} m is inside the bottom",
+                "grain at (x, y) = ({}, {}) m with radius {r} m touches the bottom",
                 s.x, s.y
             )));
         }

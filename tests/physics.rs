@@ -570,6 +570,51 @@ fn a_grain_on_the_sticky_bottom_stays_put() {
     assert!(touched, "the second grain must hit the frozen one");
 }
 
+/// The bottom is a segment: a grain under it (past the open right end, e.g. in a magnetic
+/// chain hanging from the corner) touches it only within one radius. Until 2026-12-17 the
+/// rule took y < R as touching anywhere over 0 ≤ x ≤ L, so grains hanging under the corner
+/// froze in mid-air and built a frozen column under the outlet in every f > 0 run.
+#[test]
+fn a_grain_under_the_bottom_freezes_only_when_it_touches_it() {
+    let c = Config {
+        bottom: BottomMode::Sticky,
+        gravity: 9.8,
+        ..Config::empty()
+    };
+    let l = c.bottom_length();
+    let mut w = World::new(c).unwrap();
+    // 3 D under the segment, just left of its end, at rest: it falls freely.
+    let (x0, y0) = (l - 0.01 * D, -3.0 * D);
+    let falling = w.add_particle(grain(x0, y0, 0.0, 0.0)).unwrap();
+    // 2 D under the middle of the segment, thrown up at 0.5 m/s: it decelerates, reaches the
+    // segment's underside (1.5 D of rise needs v² ≥ 2g·1.5D, 0.25 ≥ 0.0235) and freezes there.
+    let rising = w.add_particle(grain(0.5 * l, -2.0 * D, 0.0, 0.5)).unwrap();
+    let steps = 1000; // 5 ms
+    w.step(steps).unwrap();
+    let f = w.particle(falling).unwrap();
+    assert!(!f.frozen, "a grain 3 D under the segment does not touch it");
+    // Free fall from rest: y = y0 − g t²/2, up to the leap-frog's start offset, at most one
+    // step's velocity g·dt over the time t: g·dt·t = 2.45e-7 m, against the 1.2e-4 m fall.
+    let t = steps as f64 * 5e-6;
+    assert!(
+        (f.y - (y0 - 0.5 * 9.8 * t * t)).abs() < 2.5e-7,
+        "y = {}",
+        f.y
+    );
+    let r = w.particle(rising).unwrap();
+    assert!(
+        r.frozen,
+        "a grain reaching the underside touches the bottom"
+    );
+    // Frozen where it first touched: its centre at most one step's travel (< 0.5 m/s · dt)
+    // past y = −R.
+    assert!(
+        r.y >= -0.5 * D && r.y < -0.5 * D + 0.5 * 5e-6,
+        "y = {}",
+        r.y
+    );
+}
+
 #[test]
 fn same_configuration_and_seed_give_bit_identical_trajectories() {
     let run = |seed: u64| {

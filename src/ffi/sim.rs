@@ -165,7 +165,7 @@ pub unsafe extern "C" fn magpile_sim_free(sim: *mut magpile_sim) {
 
 /// Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
 /// and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
-/// inside a wall or below the bottom, `MAGPILE_OVERLAP` on another grain.
+/// inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
 ///
 /// # Safety
 /// `sim` a live handle or NULL; `id` NULL or writable.

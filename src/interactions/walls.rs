@@ -48,10 +48,12 @@ pub fn left_wall_contact(x: f64, radius: f64) -> SurfaceContact {
 #[inline(always)]
 pub fn bottom_contact(x: f64, y: f64, radius: f64, length: f64) -> SurfaceContact {
     if (0.0..=length).contains(&x) {
+        // Over the segment the distance is |y|: a grain above it is pushed up (n = +ŷ), one
+        // below it (past the open right end, under the bottom) down (n = −ŷ).
         return SurfaceContact {
             nx: 0.0,
-            ny: 1.0,
-            overlap: radius - y,
+            ny: if y < 0.0 { -1.0 } else { 1.0 },
+            overlap: radius - y.abs(),
         };
     }
     let ex = if x < 0.0 { x } else { x - length };
@@ -107,6 +109,18 @@ mod tests {
         assert!(!touches_bottom(l + 0.3e-3, 0.3e-3, 0.4e-3, l));
         // Far below, right of the end: not touching.
         assert!(!touches_bottom(l + 1e-3, -5e-3, 0.4e-3, l));
+        // Under the segment, just left of its end (where a chain of grains hanging from the
+        // corner sits): only a grain within one radius of the segment touches it, from below.
+        assert!(!touches_bottom(l - 1e-6, -1.2e-3, 0.4e-3, l));
+        assert!(!touches_bottom(0.02, -0.41e-3, 0.4e-3, l));
+        assert!(touches_bottom(0.02, -0.39e-3, 0.4e-3, l));
+        let under = bottom_contact(0.02, -0.3e-3, 0.4e-3, l);
+        assert_eq!((under.nx, under.ny), (0.0, -1.0));
+        assert!((under.overlap - 0.1e-3).abs() < 1e-18);
+        // Above the segment: unchanged, n = +ŷ.
+        let over = bottom_contact(0.02, 0.3e-3, 0.4e-3, l);
+        assert_eq!((over.nx, over.ny), (0.0, 1.0));
+        assert!((over.overlap - 0.1e-3).abs() < 1e-18);
     }
 
     #[test]
