@@ -34,10 +34,8 @@ impl Run {
             .unwrap_or_default()
     }
 
-    /// The final state's shape: (height of the highest grain's top over the bottom's length,
-    /// the grains' area over the triangle ½·L·H under the line from the top at the wall to the
-    /// bottom's end). NaN when `final.txt` or `config.txt` is missing.
-    pub fn shape(&self) -> (f64, f64) {
+    /// The bottom's length L (m), from `config.txt` (NaN when it is missing).
+    fn bottom_length_m(&self) -> f64 {
         let config = std::fs::read_to_string(self.dir.join("config.txt")).unwrap_or_default();
         let value = |name: &str| -> f64 {
             config
@@ -47,7 +45,41 @@ impl Run {
                 .unwrap_or(f64::NAN)
         };
         let mean_diameter = 0.5 * (value("diameter_min") + value("diameter_max"));
-        let bottom = value("bottom_length_diameters") * mean_diameter;
+        value("bottom_length_diameters") * mean_diameter
+    }
+
+    /// The frozen grains of the final state that lie more than their radius from the bottom's
+    /// segment. A grain freezes where it first touches the segment and never moves again, so
+    /// there are none, unless the run was made before the sticky-bottom fix of 2026-12-17,
+    /// which froze any grain with y < R over 0 ≤ x ≤ L, also far under the segment (magnetic
+    /// chains hanging from the bottom's right corner). 0 when `final.txt` is missing.
+    pub fn frozen_off_the_bottom(&self) -> usize {
+        let bottom = self.bottom_length_m();
+        let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
+            return 0;
+        };
+        text.lines()
+            .filter(|l| !l.starts_with('#'))
+            .filter(|line| {
+                let c: Vec<f64> = line
+                    .split_whitespace()
+                    .take(4)
+                    .filter_map(|t| t.parse().ok())
+                    .collect();
+                let &[x, y, r, frozen] = c.as_slice() else {
+                    return false;
+                };
+                let ex = if x < 0.0 { x } else { (x - bottom).max(0.0) };
+                frozen == 1.0 && ex.hypot(y) > r * (1.0 + 1e-9)
+            })
+            .count()
+    }
+
+    /// The final state's shape: (height of the highest grain's top over the bottom's length,
+    /// the grains' area over the triangle ½·L·H under the line from the top at the wall to the
+    /// bottom's end). NaN when `final.txt` or `config.txt` is missing.
+    pub fn shape(&self) -> (f64, f64) {
+        let bottom = self.bottom_length_m();
         let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
             return (f64::NAN, f64::NAN);
         };
@@ -515,6 +547,27 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             towers.len(),
             runs.len(),
             towers.join(", ")
+        );
+    }
+
+    let old_bottom: Vec<String> = runs
+        .iter()
+        .filter_map(|r| {
+            let n = r.frozen_off_the_bottom();
+            (n > 0).then(|| format!("{} ({n})", r.name))
+        })
+        .collect();
+    if !old_bottom.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Warning:** {} of {} runs were made with the sticky bottom of before 2026-12-17: \
+             their final state has frozen grains more than a radius away from the bottom (in \
+             brackets), a column hanging under the outlet to which outflowing grains clung. \
+             Their outlet is not the model's (their outflow and avalanches are affected); see \
+             `runs/README.md`: {}.",
+            old_bottom.len(),
+            runs.len(),
+            old_bottom.join(", ")
         );
     }
 
@@ -1097,6 +1150,36 @@ mod tests {
         assert!((e - 0.11 / 2f64.sqrt()).abs() < 1e-12, "{e}");
         // One seed: its own error.
         assert_eq!(by_f(&[&a], "angle", "err")[0].2, 0.11);
+    }
+
+    #[test]
+    fn frozen_grains_away_from_the_bottom_mark_a_run_of_the_old_sticky_rule() {
+        let dir = std::env::temp_dir().join(format!("magpile-report-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        // L = 10 · 1 mm = 10 mm.
+        std::fs::write(
+            dir.join("config.txt"),
+            "diameter_min = 1e-3\ndiameter_max = 1e-3\nbottom_length_diameters = 10\n",
+        )
+        .unwrap();
+        let run = Run {
+            name: "f6_seta_seed1".into(),
+            dir: dir.clone(),
+            values: BTreeMap::new(),
+        };
+        // Frozen on the bottom, frozen touching the corner from below, free under the corner:
+        // all possible with the rule of today.
+        let fine = "# x y r frozen id\n\
+                    5e-3 5e-4 5e-4 1 0\n\
+                    1.0003e-2 -4e-4 5e-4 1 1\n\
+                    1e-2 -3e-3 5e-4 0 2\n";
+        std::fs::write(dir.join("final.txt"), fine).unwrap();
+        assert_eq!(run.frozen_off_the_bottom(), 0);
+        // Frozen 1.5 mm and 2.5 mm under the segment: only the old rule froze them.
+        let old = format!("{fine}9.99e-3 -1.5e-3 5e-4 1 3\n9.99e-3 -2.5e-3 5e-4 1 4\n");
+        std::fs::write(dir.join("final.txt"), old).unwrap();
+        assert_eq!(run.frozen_off_the_bottom(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]
