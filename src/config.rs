@@ -108,8 +108,9 @@ pub struct Config {
     pub bottom: BottomMode,
     /// Length L of the bottom in mean diameters (paper: 51.25).
     pub bottom_length_diameters: f64,
-    /// Whether grains beyond the right end are removed once their distance from the
-    /// bottom-right corner exceeds the magnetic cutoff (each removal is an outflow event).
+    /// Whether grains out of the box (beyond the bottom's right end, or under the bottom) are
+    /// removed once their distance from the bottom-right corner exceeds the magnetic cutoff
+    /// (each removal is an outflow event).
     pub removal: bool,
     /// Total number of grains to insert (paper: 12000); 0 switches insertion off.
     pub insertion_count: u64,

@@ -7,8 +7,9 @@
 //!    f = 0), side walls ([`side_walls`], skipped at η = 0).
 //! 2. **Integrate** (`integrator.rs`): leap-frog translation, Euler rotation.
 //! 3. **Stick**: a grain touching the sticky bottom is frozen for good.
-//! 4. **Remove**: a grain right of the bottom whose distance from the bottom-right corner
-//!    exceeds the magnetic cutoff leaves the system; an outflow event (id, step) is recorded.
+//! 4. **Remove**: a grain out of the box (right of the bottom's end, or under the bottom)
+//!    whose distance from the bottom-right corner exceeds the magnetic cutoff leaves the
+//!    system; an outflow event (id, step) is recorded.
 //! 5. **Insert**: when due, a new grain (see `insertion.rs`).
 //!
 //! Determinism: given the configuration and seed, every operation runs in an order fixed by the
@@ -459,7 +460,10 @@ impl World {
         while i < self.p.len() {
             let dx = self.p.x[i] - l;
             let y = self.p.y[i];
-            if dx > 0.0 && dx * dx + y * y > cut2 {
+            // Out of the box: past the open right end, or under the bottom (reached from the
+            // open end: a grain under the segment has left the box too, and would otherwise
+            // fall for ever).
+            if (dx > 0.0 || y < 0.0) && dx * dx + y * y > cut2 {
                 self.outflow.push(OutflowEvent {
                     id: self.p.id[i],
                     step: self.step,

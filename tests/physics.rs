@@ -613,6 +613,23 @@ fn a_grain_under_the_bottom_freezes_only_when_it_touches_it() {
         "y = {}",
         r.y
     );
+    // With removal on, a grain under the segment has left the box like one past its end: it
+    // is removed once it is farther than the cutoff (6.25 D) from the corner, not left to fall
+    // for ever. From 3 D under the corner it falls the 3.25 D in √(2·3.25D/g) ≈ 23 ms.
+    let c = Config {
+        bottom: BottomMode::Sticky,
+        gravity: 9.8,
+        removal: true,
+        ..Config::empty()
+    };
+    assert!((c.magnetic_cutoff() - 6.25 * D).abs() < 1e-12);
+    let mut w = World::new(c).unwrap();
+    let lost = w.add_particle(grain(x0, y0, 0.0, 0.0)).unwrap();
+    w.step(4000).unwrap(); // 20 ms: fallen 2.45 D
+    assert!(w.particle(lost).is_some(), "still within the cutoff");
+    w.step(2000).unwrap(); // 30 ms: fallen 5.5 D
+    assert!(w.particle(lost).is_none(), "removed beyond the cutoff");
+    assert_eq!(w.outflow_total(), 1);
 }
 
 #[test]
