@@ -10,8 +10,9 @@
  *              gamma_t at a resting contact: two-sided;
  *   lammps     the same matched at the overlap of a 0.5 m/s impact (8 times smaller at rest):
  *              a weaker pile, one-sided;
- *   yade       (set a, f = 0) Hertz-Mindlin with a tangential spring: static friction, which
- *              magpile lacks, holds a stronger pile, one-sided;
+ *   yade       (sets a and b, f = 0) Hertz-Mindlin with a tangential spring: static friction,
+ *              which magpile lacks, holds a stronger pile, one-sided (set b: the gentle
+ *              insertion of lammps/pile.py, emulated in yade/pile.py);
  *   liggghts   (set a, f = 0) tangential no_history, slip damping ~12 times weaker than
  *              gamma_t at rest: a weaker pile, one-sided.
  *

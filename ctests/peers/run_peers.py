@@ -7,7 +7,9 @@ Benchmarks (in this order; see docs/peers.md):
     collisions  head-on grain-grain and grain-wall impacts at 0.05 ... 2 m/s
     oblique     grain-wall impacts at 0.5 m/s normal speed with tangential speed (friction)
     static      a committed set of disks settles under gravity in a box
-    pile        the paper's pile (set a, f = 0; PEERS_PILE_SET, PEERS_PILE_F, PEERS_PILE_GAMMA), shortened
+    pile        the paper's pile (set a, f = 0; PEERS_PILE_SET, PEERS_PILE_F, PEERS_PILE_GAMMA), shortened;
+                LAMMPS sets a and b at f = 0, a at f > 0; YADE sets a and b at f = 0; LIGGGHTS
+                set a at f = 0
     dipoles     LAMMPS only: two-dipole forces
     cost        only when asked for (--bench cost): ns per particle-step of magpile and every
                 installed peer on magpile's committed steady piles (benches/data/), all in one
@@ -601,21 +603,39 @@ def pile_draws(n):
     return out
 
 
-def pile_common():
-    """Parameters every peer's pile shares (set a, f = 0: YADE and LIGGGHTS have no dipoles and
-    only the fired insertion is emulated there)."""
-    if os.environ.get("PEERS_PILE_SET", "a") != "a" or float(os.environ.get("PEERS_PILE_F", "0")) != 0:
-        raise Skipped("this peer's pile is set (a) at f = 0 only (PEERS_PILE_SET=a, PEERS_PILE_F=0)")
-    return {"g": M.G, "dt": M.DT, "rho": M.RHO, "d_mean": M.D_MEAN,
-            "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN, "impact_speed": 0.5,
-            "interval": 3000, "insertions": PILE_INSERTIONS, "mode": "fired", "seed": PILE_SEED}
+def pile_set(sets):
+    """PEERS_PILE_SET (default a) if this peer's pile emulates it (sets: e.g. "ab"); f = 0 only
+    (YADE and LIGGGHTS have no dipoles)."""
+    chosen = os.environ.get("PEERS_PILE_SET", "a")
+    if chosen not in ("a", "b"):
+        raise RuntimeError("PEERS_PILE_SET must be a or b")
+    if chosen not in sets or float(os.environ.get("PEERS_PILE_F", "0")) != 0:
+        only = " or ".join(f"({c})" for c in sets)
+        raise Skipped(f"this peer's pile is set {only} at f = 0 only (PEERS_PILE_SET="
+                      f"{'/'.join(sets)}, PEERS_PILE_F=0)")
+    return chosen
+
+
+def pile_common(sets="a"):
+    """Parameters every peer's pile shares at f = 0 (YADE and LIGGGHTS have no dipoles; only
+    the sets in `sets` are emulated: LIGGGHTS the fired insertion, YADE also the gentle one).
+    Set (a)'s dict is the one its committed references were made with; set (b) adds the rest
+    speed of lammps/pile.py's gentle insertion."""
+    chosen = pile_set(sets)
+    common = {"g": M.G, "dt": M.DT, "rho": M.RHO, "d_mean": M.D_MEAN,
+              "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN, "impact_speed": 0.5,
+              "interval": 3000, "insertions": PILE_INSERTIONS, "mode": "fired", "seed": PILE_SEED}
+    if chosen == "b":
+        common.update(mode="gentle", rest_speed=0.05)
+    return common
 
 
 def write_pile(peer, version, commands, shown, series, final, notes):
     notes = [f"shortened run: {PILE_INSERTIONS} insertions, the paper has 12000"] + list(notes)
-    write_reference(f"pile_a_{peer}{DRAW_SUFFIX}_series.txt", peer, version, commands, shown,
+    s = "a" if shown["mode"] == "fired" else "b"
+    write_reference(f"pile_{s}_{peer}{DRAW_SUFFIX}_series.txt", peer, version, commands, shown,
                     ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
-    write_reference(f"pile_a_{peer}{DRAW_SUFFIX}_final.txt", peer, version, commands, shown,
+    write_reference(f"pile_{s}_{peer}{DRAW_SUFFIX}_final.txt", peer, version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
 
 
@@ -626,11 +646,12 @@ def read_pile(out):
 
 
 def yade_pile(exe, work):
-    """Set (a), f = 0, PILE_INSERTIONS insertions: yade/pile.py (sticky bottom, fired insertion
-    and removal in the script; Hertz-Mindlin as in the static pile)."""
+    """Set (a) or (b) (PEERS_PILE_SET), f = 0, PILE_INSERTIONS insertions: yade/pile.py (sticky
+    bottom, fired or gentle insertion and removal in the script, the gentle one as
+    lammps/pile.py; Hertz-Mindlin as in the static pile)."""
     import json
 
-    params = dict(pile_common(), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
+    params = dict(pile_common("ab"), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
                   muw=M.MU_WALL, verlet_dist=0.5 * COST_SKIN)
     pfile = os.path.join(work, "pile.json")
     out = os.path.join(work, "pile")
@@ -640,15 +661,20 @@ def yade_pile(exe, work):
            os.path.join(HERE, "yade", "pile.py")]
     run(cmd, work, os.path.join(work, "pile.out"))
     series, final = read_pile(out)
-    write_pile("yade", yade_version(exe), [shorten(cmd, work)], params, series, final,
-               ["insertion draws: random.Random(seed) as lammps/pile.py, passed to the script "
-                "(not in the params)"])
+    notes = ["insertion draws: random.Random(seed) as lammps/pile.py, passed to the script "
+             "(not in the params)"]
+    if params["mode"] == "gentle":
+        waited, rechecks, every = [int(t) for t in open(out + "_postponed.txt").read().split()]
+        notes.append(f"gentle insertion: {waited} of {PILE_INSERTIONS} insertions postponed "
+                     f"(their supporting grain not at rest), {rechecks} re-checks of {every} steps "
+                     "in all")
+    write_pile("yade", yade_version(exe), [shorten(cmd, work)], params, series, final, notes)
 
 def liggghts_pile(exe, work):
     """Set (a), f = 0, PILE_INSERTIONS insertions: liggghts/pile.in (sticky bottom, fired
     insertion and removal with variables and a loop in the input script; contact law as in the
     static pile)."""
-    params = dict(pile_common(), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
+    params = dict(pile_common("a"), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
                   muw=M.MU_WALL, skin=COST_SKIN, chunk=PILE_LIGGGHTS_CHUNK)
     if params["interval"] % params["chunk"]:
         raise RuntimeError("PEERS_PILE_LIGGGHTS_CHUNK must divide 3000")

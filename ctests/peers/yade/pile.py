@@ -1,4 +1,4 @@
-# The paper's pile (set a: fired insertion, f = 0) in YADE 2023.02a, run as
+# The paper's pile (set a: fired insertion, or set b: gentle insertion; f = 0) in YADE 2023.02a, run as
 # `yade -j 1 -n -x pile.py` with the parameters in the JSON file named by $PEERS_PARAMS (written
 # by ctests/peers/run_peers.py). Contact law as static.py (Hertz-Mindlin with its tangential
 # spring, en = es = 0.86, friction per material pair); grains move in the plane z = 0
@@ -14,11 +14,20 @@
 #   run_peers.py (Python's random.Random(seed), the stream LAMMPS's pile.py draws) and passed in
 #   "draws", since the random state inside YADE scripts is not reproducible; centre one mean
 #   diameter above the support height y* of its column, moving down at sqrt(v^2 - 2 g D).
+# * gentle insertion (set b, "mode": "gentle"), as lammps/pile.py: the grain is laid at rest at
+#   y* instead, and the insertion waits while the grain defining y* is not at rest (not frozen,
+#   or touching nothing, or faster than "rest_speed"), re-checked every 10 steps (magpile: every
+#   step); a late insertion keeps the fixed schedule. "Touching" is geometric, as in
+#   lammps/pile.py: an overlap with another grain (mobile or frozen) or x < r (the left wall).
+#   The speed is YADE's state.vel, which its leap-frog keeps at the half step t - dt/2 (LAMMPS:
+#   v(t); magpile: its estimate of v(t)). The draws are the same list as in set (a): one per
+#   insertion, whether it waited or not (lammps/pile.py draws the same way).
 # * removal: grains farther than the cutoff from (L, 0) on its right are erased at each
 #   insertion (as pile.py; magpile: every step).
 #
 # Writes <out>_series.txt (step, grains in system, frozen, outflow total) after each insertion
-# interval and <out>_final.txt (x y r) at the end.
+# interval, <out>_final.txt (x y r) at the end and, in set b, <out>_postponed.txt (insertions
+# that waited at least once, and the re-checks they waited, summed).
 import json
 import math
 import os
@@ -27,6 +36,10 @@ p = json.load(open(os.environ["PEERS_PARAMS"]))
 L = p["bottom_length"]
 RC = p["cutoff"]
 CLEAR = p["d_mean"]
+GENTLE = p["mode"] == "gentle"
+if p["mode"] not in ("fired", "gentle"):
+    raise RuntimeError("mode must be fired or gentle, not %r" % p["mode"])
+RECHECK = 10  # steps between re-checks of a postponed gentle insertion (as lammps/pile.py)
 VY_FIRE = -math.sqrt(p["impact_speed"] ** 2 - 2 * p["g"] * CLEAR)
 
 grain = O.materials.append(FrictMat(young=p["youngs"], poisson=p["poisson"], density=p["rho"],
@@ -78,9 +91,33 @@ def grains():
     return list(mobile | frozen)
 
 
+def resting(j):
+    """magpile's rule for the grain defining y* (lammps/pile.py's resting()): frozen, or
+    touching something and not faster than the rest speed."""
+    if j in frozen:
+        return True
+    b = O.bodies[j]
+    v = b.state.vel
+    if math.hypot(v[0], v[1]) > p["rest_speed"]:
+        return False
+    x, y, r = b.state.pos[0], b.state.pos[1], b.shape.radius
+    if x < r:
+        return True
+    for i in grains():
+        if i == j:
+            continue
+        c = O.bodies[i]
+        if math.hypot(c.state.pos[0] - x, c.state.pos[1] - y) < c.shape.radius + r:
+            return True
+    return False
+
+
 def insert(d, xn):
+    """Inserts the drawn grain if it may enter now; returns whether it did (a fired grain
+    always does)."""
     rad = 0.5 * d
     support = rad
+    supporter = None
     for j in grains():
         b = O.bodies[j]
         reach = rad + b.shape.radius
@@ -89,12 +126,20 @@ def insert(d, xn):
             top = b.state.pos[1] + math.sqrt(max(reach * reach - dx * dx, 0.0))
             if top > support:
                 support = top
+                supporter = j
     support += 1e-9 * rad
-    b = utils.sphere((xn, support + CLEAR, 0.0), rad, material=grain)
+    if GENTLE:
+        if supporter is not None and not resting(supporter):
+            return False
+        yn, vy = support, 0.0
+    else:
+        yn, vy = support + CLEAR, VY_FIRE
+    b = utils.sphere((xn, yn, 0.0), rad, material=grain)
     j = O.bodies.append(b)
     O.bodies[j].state.blockedDOFs = "zXY"
-    O.bodies[j].state.vel = (0.0, VY_FIRE, 0.0)
+    O.bodies[j].state.vel = (0.0, vy, 0.0)
     mobile.add(j)
+    return True
 
 
 def remove_far():
@@ -110,19 +155,33 @@ def remove_far():
 
 outflow = 0
 series = []
+postponed = 0  # insertions that waited at least once
+rechecks = 0  # re-checks waited, summed over the insertions
 O.run(1, True)  # magpile inserts its first grain at the end of step 1
 step = 1
 for k, (d, xn) in enumerate(p["draws"][:p["insertions"]]):
-    insert(d, xn)
+    waited = False
+    while not insert(d, xn):  # only a gentle insertion waits
+        waited = True
+        rechecks += 1
+        for _ in range(RECHECK):  # O.step(), not O.run(RECHECK, True): that polls, ~40 ms a call
+            O.step()
+        step += RECHECK
+    postponed += waited
     nxt = 1 + (k + 1) * p["interval"]
-    O.run(nxt - step, True)
-    step = nxt
+    O.run(max(nxt - step, 1), True)  # fired: always nxt - step = interval
+    step = max(nxt, step + 1)
     outflow += remove_far()
     series.append((step, len(mobile) + len(frozen), len(frozen), outflow))
     if (k + 1) % 50 == 0:
         print("insertion %d: %d grains, %d frozen, outflow %d" % ((k + 1,) + series[-1][1:]),
               flush=True)
 
+if GENTLE:
+    print("postponed insertions: %d (%d re-checks of %d steps)" % (postponed, rechecks, RECHECK),
+          flush=True)
+    with open(p["out"] + "_postponed.txt", "w") as f:
+        f.write("%d %d %d\n" % (postponed, rechecks, RECHECK))
 with open(p["out"] + "_series.txt", "w") as f:
     for row in series:
         f.write("%d %d %d %d\n" % row)
