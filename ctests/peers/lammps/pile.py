@@ -24,8 +24,9 @@ paper's geometry needs beyond stock LAMMPS is done here:
   or faster than 0.05 m/s), re-checked every 10 steps (magpile: every step; single-step runs
   cost ~1 ms each in LAMMPS, and a 50 us later laying changes nothing); a late insertion keeps
   the fixed schedule.
-* removal: grains farther than the cutoff 6.25 D from (L, 0) on its right are deleted at each
-  insertion (magpile: every step; such a grain has fallen past the edge and touches nothing).
+* removal: grains out of the box (right of L, or under the bottom) farther than the cutoff
+  6.25 D from (L, 0) are deleted at each insertion (magpile: every step; such a grain has
+  fallen past the edge and touches nothing).
 * dipoles (f > 0, "f" in the parameters): atom_style hybrid sphere dipole, pair_style
   hybrid/overlay granular lj/cut/dipole/cut with the LJ branch cut off at 1 um (never
   evaluated) and the dipoles at the cutoff 6.25 D; moments vertical and fixed (nve/sphere
@@ -249,7 +250,8 @@ def remove_far():
     n, x, r, t, ids = state()
     if n == 0:
         return
-    far = (x[:, 0] > L_BOTTOM) & (np.hypot(x[:, 0] - L_BOTTOM, x[:, 1]) > RC)
+    out = (x[:, 0] > L_BOTTOM) | (x[:, 1] < 0.0)
+    far = out & (np.hypot(x[:, 0] - L_BOTTOM, x[:, 1]) > RC)
     gone = ids[far]
     if len(gone):
         lmp.command("group gone id " + " ".join(str(int(i)) for i in gone))

@@ -22,8 +22,8 @@
 #   The speed is YADE's state.vel, which its leap-frog keeps at the half step t - dt/2 (LAMMPS:
 #   v(t); magpile: its estimate of v(t)). The draws are the same list as in set (a): one per
 #   insertion, whether it waited or not (lammps/pile.py draws the same way).
-# * removal: grains farther than the cutoff from (L, 0) on its right are erased at each
-#   insertion (as pile.py; magpile: every step).
+# * removal: grains out of the box (right of L, or under the bottom) farther than the cutoff
+#   from (L, 0) are erased at each insertion (as pile.py; magpile: every step).
 #
 # Writes <out>_series.txt (step, grains in system, frozen, outflow total) after each insertion
 # interval, <out>_final.txt (x y r) at the end and, in set b, <out>_postponed.txt (insertions
@@ -146,7 +146,7 @@ def remove_far():
     gone = 0
     for j in list(mobile):
         x, y = O.bodies[j].state.pos[0], O.bodies[j].state.pos[1]
-        if x > L and math.hypot(x - L, y) > RC:
+        if (x > L or y < 0.0) and math.hypot(x - L, y) > RC:
             O.bodies.erase(j)
             mobile.discard(j)
             gone += 1
