@@ -5,6 +5,7 @@ use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
+use magpile::interactions::walls;
 use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S};
 use magpile::measure::statistics::{
     collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
@@ -69,8 +70,9 @@ impl Run {
                 let &[x, y, r, frozen] = c.as_slice() else {
                     return false;
                 };
-                let ex = if x < 0.0 { x } else { (x - bottom).max(0.0) };
-                frozen == 1.0 && ex.hypot(y) > r * (1.0 + 1e-9)
+                // The engine's own test, with a relative slack of 1e-9 on the radius for the
+                // decimal round trip of the snapshot.
+                frozen == 1.0 && !walls::touches_bottom(x, y, r * (1.0 + 1e-9), bottom)
             })
             .count()
     }
