@@ -7,6 +7,7 @@ use std::path::{Path, PathBuf};
 
 use magpile::interactions::walls;
 use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S};
+use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
     mean_duration_per_size, size_distribution,
@@ -53,26 +54,23 @@ impl Run {
     /// segment. A grain freezes where it first touches the segment and never moves again, so
     /// there are none, unless the run was made before the sticky-bottom fix of 2026-12-17,
     /// which froze any grain with y < R over 0 ≤ x ≤ L, also far under the segment (magnetic
-    /// chains hanging from the bottom's right corner). 0 when `final.txt` is missing.
+    /// chains hanging from the bottom's right corner). 0 when `final.txt` is missing, unreadable
+    /// or has no `frozen` column.
     pub fn frozen_off_the_bottom(&self) -> usize {
         let bottom = self.bottom_length_m();
-        let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
+        let Ok(snap) = snapshot::read_snapshot(&self.dir.join("final.txt")) else {
             return 0;
         };
-        text.lines()
-            .filter(|l| !l.starts_with('#'))
-            .filter(|line| {
-                let c: Vec<f64> = line
-                    .split_whitespace()
-                    .take(4)
-                    .filter_map(|t| t.parse().ok())
-                    .collect();
-                let &[x, y, r, frozen] = c.as_slice() else {
-                    return false;
-                };
-                // The engine's own test, with a relative slack of 1e-9 on the radius for the
-                // decimal round trip of the snapshot.
-                frozen == 1.0 && !walls::touches_bottom(x, y, r * (1.0 + 1e-9), bottom)
+        let Some(frozen) = &snap.frozen else {
+            return 0;
+        };
+        // The engine's own test, with a relative slack of 1e-9 on the radius for the decimal
+        // round trip of the snapshot.
+        snap.disks
+            .iter()
+            .zip(frozen)
+            .filter(|(d, &f)| {
+                f && !walls::touches_bottom(d.x, d.y, d.radius * (1.0 + 1e-9), bottom)
             })
             .count()
     }
