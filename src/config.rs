@@ -206,6 +206,203 @@ impl Config {
         }
     }
 
+    /// Every parameter by name with its value as text, in declaration order: the
+    /// `name = value` lines of a run's `config.txt` and the names `magpile run --param` takes.
+    /// Numbers print in Rust's shortest form that reads back to the same bits, so
+    /// [`Config::set_parameter`] (or [`Config::from_parameter_text`]) gives back this exact
+    /// configuration.
+    pub fn parameters(&self) -> Vec<(&'static str, String)> {
+        let c = self;
+        let b = |v: bool| v.to_string();
+        vec![
+            ("seed", c.seed.to_string()),
+            ("time_step", c.time_step.to_string()),
+            ("gravity", c.gravity.to_string()),
+            ("density", c.density.to_string()),
+            ("diameter_min", c.diameter_min.to_string()),
+            ("diameter_max", c.diameter_max.to_string()),
+            ("diameter_draws", c.diameter_draws.to_string()),
+            ("youngs_modulus", c.youngs_modulus.to_string()),
+            ("poisson_ratio", c.poisson_ratio.to_string()),
+            ("wall_youngs_modulus", c.wall_youngs_modulus.to_string()),
+            ("wall_poisson_ratio", c.wall_poisson_ratio.to_string()),
+            (
+                "damping_constant",
+                c.damping_constant
+                    .map_or("calibrated".into(), |a| a.to_string()),
+            ),
+            ("restitution", c.restitution.to_string()),
+            ("restitution_speed", c.restitution_speed.to_string()),
+            ("friction_particle", c.friction_particle.to_string()),
+            ("friction_wall", c.friction_wall.to_string()),
+            ("tangential_viscosity", c.tangential_viscosity.to_string()),
+            ("force_ratio", c.force_ratio.to_string()),
+            ("force_ratio_gravity", c.force_ratio_gravity.to_string()),
+            (
+                "magnetic_cutoff_diameters",
+                c.magnetic_cutoff_diameters.to_string(),
+            ),
+            ("left_wall", b(c.left_wall)),
+            (
+                "bottom",
+                match c.bottom {
+                    BottomMode::None => "none",
+                    BottomMode::Sticky => "sticky",
+                    BottomMode::Elastic => "elastic",
+                }
+                .into(),
+            ),
+            (
+                "bottom_length_diameters",
+                c.bottom_length_diameters.to_string(),
+            ),
+            ("removal", b(c.removal)),
+            ("insertion_count", c.insertion_count.to_string()),
+            ("insertion_interval", c.insertion_interval.to_string()),
+            (
+                "insertion_mode",
+                match c.insertion_mode {
+                    InsertionMode::Fired => "fired",
+                    InsertionMode::Gentle => "gentle",
+                }
+                .into(),
+            ),
+            ("impact_speed", c.impact_speed.to_string()),
+            (
+                "fired_clearance_diameters",
+                c.fired_clearance_diameters.to_string(),
+            ),
+            (
+                "insertion_wall_gap_diameters",
+                c.insertion_wall_gap_diameters.to_string(),
+            ),
+            ("insertion_rest_speed", c.insertion_rest_speed.to_string()),
+            ("side_wall_fraction", c.side_wall_fraction.to_string()),
+            ("max_speed", c.max_speed.to_string()),
+            (
+                "magnetic_refresh_interval",
+                c.magnetic_refresh_interval.to_string(),
+            ),
+        ]
+    }
+
+    /// Sets one parameter by name from its text, as `magpile run --param NAME=VALUE` does
+    /// (names and forms as [`Config::parameters`] writes them; booleans also as 1/0, yes/no,
+    /// on/off). Fails with [`Error::InvalidArgument`] on an unknown name or a value that does
+    /// not parse; the range checks are [`Config::validate`]'s (run by `World::new`).
+    pub fn set_parameter(&mut self, name: &str, v: &str) -> Result<()> {
+        let c = self;
+        let num = |v: &str| parse_number::<f64>(name, v);
+        let int = |v: &str| parse_number::<u64>(name, v);
+        let flag = |v: &str| match v {
+            "true" | "1" | "yes" | "on" => Ok(true),
+            "false" | "0" | "no" | "off" => Ok(false),
+            _ => Err(Error::InvalidArgument(format!(
+                "{name}: `{v}` is not true/false"
+            ))),
+        };
+        match name {
+            "seed" => c.seed = int(v)?,
+            "time_step" => c.time_step = num(v)?,
+            "gravity" => c.gravity = num(v)?,
+            "density" => c.density = num(v)?,
+            "diameter_min" => c.diameter_min = num(v)?,
+            "diameter_max" => c.diameter_max = num(v)?,
+            "diameter_draws" => c.diameter_draws = parse_number(name, v)?,
+            "youngs_modulus" => c.youngs_modulus = num(v)?,
+            "poisson_ratio" => c.poisson_ratio = num(v)?,
+            "wall_youngs_modulus" => c.wall_youngs_modulus = num(v)?,
+            "wall_poisson_ratio" => c.wall_poisson_ratio = num(v)?,
+            "damping_constant" => {
+                c.damping_constant = if v == "calibrated" {
+                    None
+                } else {
+                    Some(num(v)?)
+                }
+            }
+            "restitution" => c.restitution = num(v)?,
+            "restitution_speed" => c.restitution_speed = num(v)?,
+            "friction_particle" => c.friction_particle = num(v)?,
+            "friction_wall" => c.friction_wall = num(v)?,
+            "tangential_viscosity" => c.tangential_viscosity = num(v)?,
+            "force_ratio" => c.force_ratio = num(v)?,
+            "force_ratio_gravity" => c.force_ratio_gravity = num(v)?,
+            "magnetic_cutoff_diameters" => c.magnetic_cutoff_diameters = num(v)?,
+            "left_wall" => c.left_wall = flag(v)?,
+            "bottom" => {
+                c.bottom = match v {
+                    "none" => BottomMode::None,
+                    "sticky" => BottomMode::Sticky,
+                    "elastic" => BottomMode::Elastic,
+                    _ => {
+                        return Err(Error::InvalidArgument(format!(
+                            "bottom: none|sticky|elastic, got `{v}`"
+                        )))
+                    }
+                }
+            }
+            "bottom_length_diameters" => c.bottom_length_diameters = num(v)?,
+            "removal" => c.removal = flag(v)?,
+            "insertion_count" => c.insertion_count = int(v)?,
+            "insertion_interval" => c.insertion_interval = int(v)?,
+            "insertion_mode" => {
+                c.insertion_mode = match v {
+                    "fired" => InsertionMode::Fired,
+                    "gentle" => InsertionMode::Gentle,
+                    _ => {
+                        return Err(Error::InvalidArgument(format!(
+                            "insertion_mode: fired|gentle, got `{v}`"
+                        )))
+                    }
+                }
+            }
+            "impact_speed" => c.impact_speed = num(v)?,
+            "fired_clearance_diameters" => c.fired_clearance_diameters = num(v)?,
+            "insertion_wall_gap_diameters" => c.insertion_wall_gap_diameters = num(v)?,
+            "insertion_rest_speed" => c.insertion_rest_speed = num(v)?,
+            "side_wall_fraction" => c.side_wall_fraction = num(v)?,
+            "max_speed" => c.max_speed = num(v)?,
+            "magnetic_refresh_interval" => c.magnetic_refresh_interval = int(v)?,
+            _ => {
+                return Err(Error::InvalidArgument(format!(
+                    "unknown parameter `{name}`"
+                )))
+            }
+        }
+        Ok(())
+    }
+
+    /// Reads `name = value` lines, as a run's `config.txt` holds them, over
+    /// `Config::default()` (blank lines and `#` comments are skipped): a run's file gives back
+    /// its configuration to the bit. A name the text does not give keeps its default, so a file
+    /// written before a parameter existed reads as that parameter's default (e.g.
+    /// `magnetic_refresh_interval = 1`, every step). Fails on a line without ` = `, a
+    /// repeated name, or what [`Config::set_parameter`] refuses; the message gives the line.
+    pub fn from_parameter_text(text: &str) -> Result<Config> {
+        let mut c = Config::default();
+        let mut seen: Vec<&str> = Vec::new();
+        for (n, line) in text.lines().enumerate() {
+            let line = line.trim();
+            if line.is_empty() || line.starts_with('#') {
+                continue;
+            }
+            let (name, value) = line.split_once('=').ok_or_else(|| {
+                Error::InvalidArgument(format!("line {}: `{line}` is not NAME = VALUE", n + 1))
+            })?;
+            let (name, value) = (name.trim(), value.trim());
+            if seen.contains(&name) {
+                return Err(Error::InvalidArgument(format!(
+                    "line {}: `{name}` is given twice",
+                    n + 1
+                )));
+            }
+            seen.push(name);
+            c.set_parameter(name, value)
+                .map_err(|e| Error::InvalidArgument(format!("line {}: {}", n + 1, e.message())))?;
+        }
+        Ok(c)
+    }
+
     /// Mean diameter D̄ (m) of generated grains: the mean of a uniform draw, (min + max)/2.
     pub fn mean_diameter(&self) -> f64 {
         0.5 * (self.diameter_min + self.diameter_max)
@@ -467,6 +664,11 @@ impl Config {
     }
 }
 
+fn parse_number<T: std::str::FromStr>(name: &str, s: &str) -> Result<T> {
+    s.parse()
+        .map_err(|_| Error::InvalidArgument(format!("{name}: `{s}` is not a valid number")))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -556,6 +758,101 @@ mod tests {
                 e.to_string().contains(needle),
                 "{e} should mention {needle}"
             );
+        }
+    }
+    #[test]
+    fn the_parameter_text_reads_back_every_setting_to_the_bit() {
+        // Every field spelled out (a new field does not compile here until it is given a
+        // value) and none at its default, with long mantissas and non-default enum variants:
+        // a field that is written but not read, or read into another field, shows.
+        let third = 1.0 / 3.0;
+        let c = Config {
+            seed: 987_654_321,
+            time_step: 5e-6 * third,
+            gravity: 9.8 + third,
+            density: 7500.0 + third,
+            diameter_min: 0.7e-3 + 1e-6 * third,
+            diameter_max: 0.9e-3 + 1e-6 * third,
+            diameter_draws: 3,
+            youngs_modulus: 1.5e7 + third,
+            poisson_ratio: 0.3 + 1e-3 * third,
+            wall_youngs_modulus: 2.5e7 + third,
+            wall_poisson_ratio: 0.25 + 1e-3 * third,
+            damping_constant: Some(std::f64::consts::PI * 1e-6),
+            restitution: 0.86 - 1e-3 * third,
+            restitution_speed: 0.5 + third,
+            friction_particle: 0.5 + 1e-3 * third,
+            friction_wall: 0.7 + 1e-3 * third,
+            tangential_viscosity: 0.02 + 1e-3 * third,
+            force_ratio: 6.0 + third,
+            force_ratio_gravity: 9.81 + third,
+            magnetic_cutoff_diameters: 6.25 + third,
+            left_wall: false,
+            bottom: BottomMode::Elastic,
+            bottom_length_diameters: 51.25 + third,
+            removal: false,
+            insertion_count: 12_345,
+            insertion_interval: 2999,
+            insertion_mode: InsertionMode::Gentle,
+            impact_speed: 0.5 + third,
+            fired_clearance_diameters: 1.0 + third,
+            insertion_wall_gap_diameters: 1.0 + 2.0 * third,
+            insertion_rest_speed: 0.05 + 1e-3 * third,
+            side_wall_fraction: 0.04 + 1e-3 * third,
+            max_speed: 50.0 + third,
+            magnetic_refresh_interval: 7,
+        };
+        let defaults = Config::default().parameters();
+        for ((name, value), (_, default)) in c.parameters().iter().zip(&defaults) {
+            assert_ne!(value, default, "{name} is at its default in this test");
+        }
+        let text: String = c
+            .parameters()
+            .iter()
+            .map(|(k, v)| format!("{k} = {v}\n"))
+            .collect();
+        assert_eq!(Config::from_parameter_text(&text).unwrap(), c);
+        // And the paper's sets, calibrated damping included.
+        for set in [PaperSet::A, PaperSet::B, PaperSet::C] {
+            let p = Config::paper(set, 25.0);
+            let text: String = p
+                .parameters()
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}\n"))
+                .collect();
+            assert_eq!(Config::from_parameter_text(&text).unwrap(), p);
+        }
+        // Every name once.
+        let mut names: Vec<&str> = c.parameters().iter().map(|(k, _)| *k).collect();
+        let n = names.len();
+        names.sort_unstable();
+        names.dedup();
+        assert_eq!(names.len(), n);
+    }
+
+    #[test]
+    fn a_missing_parameter_keeps_its_default_and_a_bad_line_names_itself() {
+        let old = "# magpile 0.1.0 configuration (set a)\n\nforce_ratio = 6\nseed = 3\n";
+        let c = Config::from_parameter_text(old).unwrap();
+        assert_eq!(c.magnetic_refresh_interval, 1);
+        assert_eq!((c.force_ratio, c.seed), (6.0, 3));
+        for (text, needle) in [
+            (
+                "seed = 1\nfriction_wal = 0.5\n",
+                "line 2: unknown parameter `friction_wal`",
+            ),
+            (
+                "time_step = fast\n",
+                "line 1: time_step: `fast` is not a valid number",
+            ),
+            ("removal = maybe\n", "removal: `maybe` is not true/false"),
+            ("bottom = soft\n", "bottom: none|sticky|elastic"),
+            ("seed 1\n", "line 1: `seed 1` is not NAME = VALUE"),
+            ("seed = 1\nseed = 2\n", "line 2: `seed` is given twice"),
+            ("seed = -1\n", "seed: `-1` is not a valid number"),
+        ] {
+            let e = Config::from_parameter_text(text).unwrap_err();
+            assert!(e.message().contains(needle), "{e} should contain {needle}");
         }
     }
 }

@@ -34,7 +34,7 @@ use magpile::measure::surface::{
 };
 use magpile::measure::Disk;
 use magpile::observe::{ObserverOptions, PileObserver, Snapshot};
-use magpile::{BottomMode, Config, InsertionMode, PaperSet, World};
+use magpile::{Config, PaperSet, World};
 
 const USAGE: &str = "\
 magpile — 2-D DEM of piles of magnetized grains (Fazekas, Kertész, Wolf, PRE 71, 061303, 2005)
@@ -219,7 +219,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                 params.push((k.trim().to_string(), v.trim().to_string()));
             }
             "--list-params" => {
-                for (k, v) in config_fields(&Config::default()) {
+                for (k, v) in Config::default().parameters() {
                     println!("{k} = {v}");
                 }
                 return Ok(None);
@@ -276,158 +276,16 @@ fn parse_num<T: std::str::FromStr>(name: &str, s: &str) -> Result<T, Failure> {
         .map_err(|_| Failure::Usage(format!("{name}: `{s}` is not a valid number")))
 }
 
-/// Every `Config` field by name with its value, in declaration order.
-fn config_fields(c: &Config) -> Vec<(&'static str, String)> {
-    let b = |v: bool| v.to_string();
-    vec![
-        ("seed", c.seed.to_string()),
-        ("time_step", c.time_step.to_string()),
-        ("gravity", c.gravity.to_string()),
-        ("density", c.density.to_string()),
-        ("diameter_min", c.diameter_min.to_string()),
-        ("diameter_max", c.diameter_max.to_string()),
-        ("diameter_draws", c.diameter_draws.to_string()),
-        ("youngs_modulus", c.youngs_modulus.to_string()),
-        ("poisson_ratio", c.poisson_ratio.to_string()),
-        ("wall_youngs_modulus", c.wall_youngs_modulus.to_string()),
-        ("wall_poisson_ratio", c.wall_poisson_ratio.to_string()),
-        (
-            "damping_constant",
-            c.damping_constant
-                .map_or("calibrated".into(), |a| a.to_string()),
-        ),
-        ("restitution", c.restitution.to_string()),
-        ("restitution_speed", c.restitution_speed.to_string()),
-        ("friction_particle", c.friction_particle.to_string()),
-        ("friction_wall", c.friction_wall.to_string()),
-        ("tangential_viscosity", c.tangential_viscosity.to_string()),
-        ("force_ratio", c.force_ratio.to_string()),
-        ("force_ratio_gravity", c.force_ratio_gravity.to_string()),
-        (
-            "magnetic_cutoff_diameters",
-            c.magnetic_cutoff_diameters.to_string(),
-        ),
-        ("left_wall", b(c.left_wall)),
-        (
-            "bottom",
-            match c.bottom {
-                BottomMode::None => "none",
-                BottomMode::Sticky => "sticky",
-                BottomMode::Elastic => "elastic",
-            }
-            .into(),
-        ),
-        (
-            "bottom_length_diameters",
-            c.bottom_length_diameters.to_string(),
-        ),
-        ("removal", b(c.removal)),
-        ("insertion_count", c.insertion_count.to_string()),
-        ("insertion_interval", c.insertion_interval.to_string()),
-        (
-            "insertion_mode",
-            match c.insertion_mode {
-                InsertionMode::Fired => "fired",
-                InsertionMode::Gentle => "gentle",
-            }
-            .into(),
-        ),
-        ("impact_speed", c.impact_speed.to_string()),
-        (
-            "fired_clearance_diameters",
-            c.fired_clearance_diameters.to_string(),
-        ),
-        (
-            "insertion_wall_gap_diameters",
-            c.insertion_wall_gap_diameters.to_string(),
-        ),
-        ("insertion_rest_speed", c.insertion_rest_speed.to_string()),
-        ("side_wall_fraction", c.side_wall_fraction.to_string()),
-        ("max_speed", c.max_speed.to_string()),
-        (
-            "magnetic_refresh_interval",
-            c.magnetic_refresh_interval.to_string(),
-        ),
-    ]
-}
-
+/// Sets one parameter by name (`--param NAME=VALUE`).
 fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
-    let num = |v: &str| parse_num::<f64>(name, v);
-    let int = |v: &str| parse_num::<u64>(name, v);
-    let flag = |v: &str| match v {
-        "true" | "1" | "yes" | "on" => Ok(true),
-        "false" | "0" | "no" | "off" => Ok(false),
-        _ => Err(Failure::Usage(format!("{name}: `{v}` is not true/false"))),
-    };
-    match name {
-        "seed" => c.seed = int(v)?,
-        "time_step" => c.time_step = num(v)?,
-        "gravity" => c.gravity = num(v)?,
-        "density" => c.density = num(v)?,
-        "diameter_min" => c.diameter_min = num(v)?,
-        "diameter_max" => c.diameter_max = num(v)?,
-        "diameter_draws" => c.diameter_draws = parse_num(name, v)?,
-        "youngs_modulus" => c.youngs_modulus = num(v)?,
-        "poisson_ratio" => c.poisson_ratio = num(v)?,
-        "wall_youngs_modulus" => c.wall_youngs_modulus = num(v)?,
-        "wall_poisson_ratio" => c.wall_poisson_ratio = num(v)?,
-        "damping_constant" => {
-            c.damping_constant = if v == "calibrated" {
-                None
-            } else {
-                Some(num(v)?)
-            }
-        }
-        "restitution" => c.restitution = num(v)?,
-        "restitution_speed" => c.restitution_speed = num(v)?,
-        "friction_particle" => c.friction_particle = num(v)?,
-        "friction_wall" => c.friction_wall = num(v)?,
-        "tangential_viscosity" => c.tangential_viscosity = num(v)?,
-        "force_ratio" => c.force_ratio = num(v)?,
-        "force_ratio_gravity" => c.force_ratio_gravity = num(v)?,
-        "magnetic_cutoff_diameters" => c.magnetic_cutoff_diameters = num(v)?,
-        "left_wall" => c.left_wall = flag(v)?,
-        "bottom" => {
-            c.bottom = match v {
-                "none" => BottomMode::None,
-                "sticky" => BottomMode::Sticky,
-                "elastic" => BottomMode::Elastic,
-                _ => {
-                    return Err(Failure::Usage(format!(
-                        "bottom: none|sticky|elastic, got `{v}`"
-                    )))
-                }
-            }
-        }
-        "bottom_length_diameters" => c.bottom_length_diameters = num(v)?,
-        "removal" => c.removal = flag(v)?,
-        "insertion_count" => c.insertion_count = int(v)?,
-        "insertion_interval" => c.insertion_interval = int(v)?,
-        "insertion_mode" => {
-            c.insertion_mode = match v {
-                "fired" => InsertionMode::Fired,
-                "gentle" => InsertionMode::Gentle,
-                _ => {
-                    return Err(Failure::Usage(format!(
-                        "insertion_mode: fired|gentle, got `{v}`"
-                    )))
-                }
-            }
-        }
-        "impact_speed" => c.impact_speed = num(v)?,
-        "fired_clearance_diameters" => c.fired_clearance_diameters = num(v)?,
-        "insertion_wall_gap_diameters" => c.insertion_wall_gap_diameters = num(v)?,
-        "insertion_rest_speed" => c.insertion_rest_speed = num(v)?,
-        "side_wall_fraction" => c.side_wall_fraction = num(v)?,
-        "max_speed" => c.max_speed = num(v)?,
-        "magnetic_refresh_interval" => c.magnetic_refresh_interval = int(v)?,
-        _ => {
-            return Err(Failure::Usage(format!(
-                "unknown parameter `{name}` (see `magpile run --list-params`)"
-            )))
-        }
-    }
-    Ok(())
+    c.set_parameter(name, v).map_err(|e| {
+        let hint = if e.message().starts_with("unknown parameter") {
+            " (see `magpile run --list-params`)"
+        } else {
+            ""
+        };
+        Failure::Usage(format!("{}{hint}", e.message()))
+    })
 }
 
 /// Peak resident memory of this process (MiB), from Linux's VmHWM; `None` elsewhere.
@@ -1395,7 +1253,7 @@ fn write_outputs(
         env!("CARGO_PKG_VERSION"),
         opts.set
     );
-    for (k, v) in config_fields(world.config()) {
+    for (k, v) in world.config().parameters() {
         let _ = writeln!(cfg, "{k} = {v}");
     }
     write_file(dir.join("config.txt"), &cfg)?;
