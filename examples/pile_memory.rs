@@ -8,8 +8,8 @@
 //! for the whole run. Candidates: the grains frozen on the sticky bottom (fixed for good), and
 //! the static core under the flowing surface layer. This loads the run's final state
 //! (`final.txt`: positions, diameters, frozen flags; the grains start at rest) into the run's
-//! set and f with a *new* insertion seed, and runs INSERTIONS insertions (default 2000) in two
-//! variants:
+//! configuration (its `config.txt`) with a *new* insertion seed, and runs INSERTIONS
+//! insertions (default 2000) in two variants:
 //!
 //! * `whole pile`: every grain of the final state;
 //! * `base only`: only the frozen grains; the pile regrows on the same base.
@@ -31,16 +31,11 @@ fn main() {
     });
     let insertions: u64 = args.next().map_or(2000, |s| s.parse().expect("INSERTIONS"));
     let seed: u64 = args.next().map_or(1001, |s| s.parse().expect("SEED"));
-    let config_text = std::fs::read_to_string(format!("{dir}/config.txt")).expect("config.txt");
-    let value = |name: &str| -> String {
-        config_text
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("{name} = ")))
-            .unwrap_or_else(|| panic!("{name} missing in config.txt"))
-            .trim()
-            .to_string()
-    };
-    let f: f64 = value("force_ratio").parse().unwrap();
+    let run_config = Config::from_parameter_text(
+        &std::fs::read_to_string(format!("{dir}/config.txt")).expect("config.txt"),
+    )
+    .unwrap_or_else(|e| panic!("{dir}/config.txt: {e}"));
+    let f = run_config.force_ratio;
     let summary = std::fs::read_to_string(format!("{dir}/summary.json")).expect("summary.json");
     let set = if summary.contains("\"set\": \"b\"") {
         PaperSet::B
@@ -65,7 +60,7 @@ fn main() {
             .copied()
             .filter(|g| keep_mobile || g.frozen)
             .collect();
-        let mut cfg = Config::paper(set, f);
+        let mut cfg = run_config.clone();
         cfg.seed = seed;
         cfg.insertion_count = insertions;
         let steps = insertions * cfg.insertion_interval;

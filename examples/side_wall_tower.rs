@@ -4,8 +4,8 @@
 //! `cargo run --release --example side_wall_tower -- runs/2026-12-15-k10/f12_setc_seed1 [SECONDS]`
 //!
 //! Loads the run's `final.txt` (positions, diameters, frozen flags; the grains start at rest)
-//! into the run's own paper set and force ratio, with insertion off and the dipoles computed
-//! every step, and follows it for SECONDS (default 0.5 s) of simulated time in four variants:
+//! into the run's own configuration (its `config.txt`, read with
+//! `Config::from_parameter_text`), with insertion off and the dipoles computed every step, and follows it for SECONDS (default 0.5 s) of simulated time in four variants:
 //!
 //! * `as run`: set (c), η = 4 %, the run's f;
 //! * `no side walls`: η = 0 (set (a)'s physics), same f;
@@ -19,7 +19,7 @@
 
 use magpile::interactions::side_walls::side_wall_force;
 use magpile::world::{ParticleState, WALL_BOTTOM, WALL_LEFT};
-use magpile::{Config, PaperSet, World};
+use magpile::{Config, World};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -28,17 +28,11 @@ fn main() {
         std::process::exit(2)
     });
     let seconds: f64 = args.next().map_or(0.5, |s| s.parse().expect("SECONDS"));
-    let config_text = std::fs::read_to_string(format!("{dir}/config.txt")).expect("config.txt");
-    let value = |name: &str| -> f64 {
-        config_text
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("{name} = ")))
-            .unwrap_or_else(|| panic!("{name} missing in config.txt"))
-            .trim()
-            .parse()
-            .unwrap()
-    };
-    let f = value("force_ratio");
+    let run_config = Config::from_parameter_text(
+        &std::fs::read_to_string(format!("{dir}/config.txt")).expect("config.txt"),
+    )
+    .unwrap_or_else(|e| panic!("{dir}/config.txt: {e}"));
+    let f = run_config.force_ratio;
     let grains = read_final(&format!("{dir}/final.txt"));
     println!(
         "# {dir}: {} grains, f = {f}, {seconds} s of simulated time per variant\n",
@@ -49,7 +43,9 @@ fn main() {
         ("no side walls", 0.0, f),
         ("no magnetism", 0.04, 0.0),
     ] {
-        let mut cfg = Config::paper(PaperSet::C, f_variant);
+        let mut cfg = run_config.clone();
+        cfg.force_ratio = f_variant;
+        cfg.magnetic_refresh_interval = 1;
         cfg.insertion_count = 0;
         cfg.side_wall_fraction = eta;
         let mut world = World::from_snapshot(cfg.clone(), &grains).expect("snapshot");
