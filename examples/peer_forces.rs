@@ -37,7 +37,7 @@ fn main() {
         let mut c = Config::paper(PaperSet::A, ratio);
         c.gravity = 0.0;
         c.insertion_count = 0;
-        c.removal = false;
+        c.removal = magpile::Removal::Off;
         let mut w = World::from_snapshot(c, &grains).unwrap();
         w.step(1).unwrap();
         let (fx, fy) = w.forces();

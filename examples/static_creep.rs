@@ -46,7 +46,7 @@ fn main() {
                 .collect();
             let mut cfg = Config::paper(PaperSet::A, 0.0);
             cfg.insertion_count = 0;
-            cfg.removal = false;
+            cfg.removal = magpile::Removal::Off;
             cfg.bottom_length_diameters = 51.0;
             cfg.tangential_viscosity = gamma;
             // Grains that roll off the base's end fall for ever (removal off, as in the

@@ -31,6 +31,9 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_BOTTOM_NONE = 0
   integer(c_int32_t), parameter :: MAGPILE_BOTTOM_STICKY = 1
   integer(c_int32_t), parameter :: MAGPILE_BOTTOM_ELASTIC = 2
+  integer(c_int32_t), parameter :: MAGPILE_REMOVAL_OFF = 0
+  integer(c_int32_t), parameter :: MAGPILE_REMOVAL_BEYOND_CUTOFF = 1
+  integer(c_int32_t), parameter :: MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM = 2
   integer(c_int32_t), parameter :: MAGPILE_SET_A = 0
   integer(c_int32_t), parameter :: MAGPILE_SET_B = 1
   integer(c_int32_t), parameter :: MAGPILE_SET_C = 2

@@ -55,6 +55,24 @@
 #define MAGPILE_BOTTOM_ELASTIC 2
 
 /**
+ * Removal off: no grain leaves.
+ */
+#define MAGPILE_REMOVAL_OFF 0
+
+/**
+ * The paper's removal read literally (the default): a grain right of the bottom's end or under
+ * the bottom is removed once farther than the magnetic cutoff from the bottom-right corner,
+ * at any height.
+ */
+#define MAGPILE_REMOVAL_BEYOND_CUTOFF 1
+
+/**
+ * As `MAGPILE_REMOVAL_BEYOND_CUTOFF`, but only once the grain is also below the bottom's level
+ * (y < 0): a grain passing x = L above the corner stays until it has fallen off the end.
+ */
+#define MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM 2
+
+/**
  * The paper's set (a): fired insertion, no side walls.
  */
 #define MAGPILE_SET_A 0
@@ -262,7 +280,10 @@ typedef struct magpile_config {
      */
     int32_t bottom_mode;
     /**
-     * 1: grains beyond the cutoff from the bottom-right corner are removed (outflow events).
+     * Which grains are removed (outflow events): `MAGPILE_REMOVAL_BEYOND_CUTOFF` (1, the
+     * paper's rule: beyond the cutoff from the bottom-right corner, right of the end or under
+     * the bottom), `MAGPILE_REMOVAL_OFF` (0) or `MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM`
+     * (2: also below the bottom's level).
      */
     int32_t removal;
     /**

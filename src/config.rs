@@ -29,6 +29,23 @@ pub enum BottomMode {
     Elastic,
 }
 
+/// Which grains leave the system. Each removal is an outflow event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Removal {
+    /// No grain is removed (a grain falling off the bottom's end falls for ever).
+    Off,
+    /// The paper's rule read literally (the default): a grain out of the box, right of the
+    /// bottom's end (x > L) or under the bottom (y < 0), is removed once its distance from the
+    /// bottom-right corner exceeds the magnetic cutoff, at any height. A grain higher than the
+    /// cutoff at the pile's end is out the moment it passes x = L.
+    BeyondCutoff,
+    /// A reading the paper does not exclude: as [`Removal::BeyondCutoff`], but only once the
+    /// grain is also below the bottom's level (y < 0), i.e. has fallen off the end. A grain
+    /// that passes x = L above the corner stays, with its contacts and dipole interactions,
+    /// until it falls past the cutoff circle (or rests on the pile's end).
+    BeyondCutoffBelowBottom,
+}
+
 /// The paper's three sets of simulations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PaperSet {
@@ -108,10 +125,10 @@ pub struct Config {
     pub bottom: BottomMode,
     /// Length L of the bottom in mean diameters (paper: 51.25).
     pub bottom_length_diameters: f64,
-    /// Whether grains out of the box (beyond the bottom's right end, or under the bottom) are
-    /// removed once their distance from the bottom-right corner exceeds the magnetic cutoff
-    /// (each removal is an outflow event).
-    pub removal: bool,
+    /// Which grains out of the box are removed (outflow events); the paper's rule by default:
+    /// beyond the bottom's right end or under the bottom, once farther than the magnetic cutoff
+    /// from the bottom-right corner. See [`Removal`].
+    pub removal: Removal,
     /// Total number of grains to insert (paper: 12000); 0 switches insertion off.
     pub insertion_count: u64,
     /// One grain is inserted every this many steps (paper: 3000).
@@ -163,7 +180,7 @@ impl Default for Config {
             left_wall: true,
             bottom: BottomMode::Sticky,
             bottom_length_diameters: 51.25,
-            removal: true,
+            removal: Removal::BeyondCutoff,
             insertion_count: 12_000,
             insertion_interval: 3000,
             insertion_mode: InsertionMode::Fired,
@@ -200,7 +217,7 @@ impl Config {
             gravity: 0.0,
             left_wall: false,
             bottom: BottomMode::None,
-            removal: false,
+            removal: Removal::Off,
             insertion_count: 0,
             ..Config::default()
         }
@@ -256,7 +273,16 @@ impl Config {
                 "bottom_length_diameters",
                 c.bottom_length_diameters.to_string(),
             ),
-            ("removal", b(c.removal)),
+            (
+                "removal",
+                // true/false as before the third rule existed, so older files read the same.
+                match c.removal {
+                    Removal::Off => "false",
+                    Removal::BeyondCutoff => "true",
+                    Removal::BeyondCutoffBelowBottom => "below_bottom",
+                }
+                .into(),
+            ),
             ("insertion_count", c.insertion_count.to_string()),
             ("insertion_interval", c.insertion_interval.to_string()),
             (
@@ -342,7 +368,20 @@ impl Config {
                 }
             }
             "bottom_length_diameters" => c.bottom_length_diameters = num(v)?,
-            "removal" => c.removal = flag(v)?,
+            "removal" => {
+                c.removal = match v {
+                    "below_bottom" => Removal::BeyondCutoffBelowBottom,
+                    _ => match flag(v) {
+                        Ok(true) => Removal::BeyondCutoff,
+                        Ok(false) => Removal::Off,
+                        Err(_) => {
+                            return Err(Error::InvalidArgument(format!(
+                                "removal: true (the paper's rule), false or below_bottom, got `{v}`"
+                            )))
+                        }
+                    },
+                }
+            }
             "insertion_count" => c.insertion_count = int(v)?,
             "insertion_interval" => c.insertion_interval = int(v)?,
             "insertion_mode" => {
@@ -580,7 +619,11 @@ impl Config {
             BottomMode::Sticky => 1,
             BottomMode::Elastic => 2,
         });
-        w.bool(self.removal);
+        w.u8(match self.removal {
+            Removal::Off => 0,
+            Removal::BeyondCutoff => 1,
+            Removal::BeyondCutoffBelowBottom => 2,
+        });
         w.u64(self.insertion_count);
         w.u64(self.insertion_interval);
         w.u8(match self.insertion_mode {
@@ -610,7 +653,17 @@ impl Config {
                 ))
             }
         };
-        let removal = r.bool("config")?;
+        // 0 and 1 as the bool of the checkpoints written before the third rule.
+        let removal = match r.u8("config")? {
+            0 => Removal::Off,
+            1 => Removal::BeyondCutoff,
+            2 => Removal::BeyondCutoffBelowBottom,
+            _ => {
+                return Err(Error::InvalidArgument(
+                    "checkpoint is corrupt: removal rule".into(),
+                ))
+            }
+        };
         let insertion_count = r.u64("config")?;
         let insertion_interval = r.u64("config")?;
         let insertion_mode = match r.u8("config")? {
@@ -790,7 +843,7 @@ mod tests {
             left_wall: false,
             bottom: BottomMode::Elastic,
             bottom_length_diameters: 51.25 + third,
-            removal: false,
+            removal: Removal::BeyondCutoffBelowBottom,
             insertion_count: 12_345,
             insertion_interval: 2999,
             insertion_mode: InsertionMode::Gentle,
@@ -822,6 +875,12 @@ mod tests {
                 .collect();
             assert_eq!(Config::from_parameter_text(&text).unwrap(), p);
         }
+        // The checkpoint's binary form keeps every field too.
+        let mut w = crate::checkpoint::Writer::default();
+        c.save(&mut w);
+        let mut r = crate::checkpoint::Reader::new(&w.buf);
+        assert_eq!(Config::load(&mut r).unwrap(), c);
+        assert!(r.finished());
         // Every name once.
         let mut names: Vec<&str> = c.parameters().iter().map(|(k, _)| *k).collect();
         let n = names.len();
@@ -845,7 +904,10 @@ mod tests {
                 "time_step = fast\n",
                 "line 1: time_step: `fast` is not a valid number",
             ),
-            ("removal = maybe\n", "removal: `maybe` is not true/false"),
+            (
+                "removal = maybe\n",
+                "removal: true (the paper's rule), false or below_bottom",
+            ),
             ("bottom = soft\n", "bottom: none|sticky|elastic"),
             ("seed 1\n", "line 1: `seed 1` is not NAME = VALUE"),
             ("seed = 1\nseed = 2\n", "line 2: `seed` is given twice"),

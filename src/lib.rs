@@ -30,7 +30,7 @@ mod particles;
 pub mod rng;
 pub mod world;
 
-pub use config::{BottomMode, Config, InsertionMode, PaperSet};
+pub use config::{BottomMode, Config, InsertionMode, PaperSet, Removal};
 pub use error::{Error, Result};
 pub use insertion::InsertionStats;
 pub use kernels::{check_simd_request, instruction_set};

@@ -15,7 +15,7 @@
 //! Determinism: given the configuration and seed, every operation runs in an order fixed by the
 //! state alone, so trajectories are bit-identical run after run on the same build and machine.
 
-use crate::config::{BottomMode, Config};
+use crate::config::{BottomMode, Config, Removal};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::insertion::{self, InsertionStats, PendingGrain};
 use crate::integrator::leapfrog_step;
@@ -443,7 +443,7 @@ impl World {
                 }
             }
         }
-        if self.cfg.removal {
+        if self.cfg.removal != Removal::Off {
             self.remove_outflow();
         }
         if self.insertion.inserted < self.cfg.insertion_count
@@ -462,8 +462,13 @@ impl World {
             let y = self.p.y[i];
             // Out of the box: past the open right end, or under the bottom (reached from the
             // open end: a grain under the segment has left the box too, and would otherwise
-            // fall for ever).
-            if (dx > 0.0 || y < 0.0) && dx * dx + y * y > cut2 {
+            // fall for ever). The other reading of the paper's rule also asks for the grain to
+            // be below the bottom's level: fallen off the end.
+            let out = match self.cfg.removal {
+                Removal::BeyondCutoffBelowBottom => y < 0.0,
+                _ => dx > 0.0 || y < 0.0,
+            };
+            if out && dx * dx + y * y > cut2 {
                 self.outflow.push(OutflowEvent {
                     id: self.p.id[i],
                     step: self.step,
@@ -1081,7 +1086,7 @@ mod tests {
         // there and the message names both causes, with the free-fall time.
         let mut cfg = Config::paper(PaperSet::A, 0.0);
         cfg.insertion_count = 0;
-        cfg.removal = false;
+        cfg.removal = Removal::Off;
         cfg.max_speed = 0.5;
         let mut w = World::new(cfg).unwrap();
         let x = w.bottom_length() + 0.01;

@@ -619,7 +619,7 @@ fn a_grain_under_the_bottom_freezes_only_when_it_touches_it() {
     let c = Config {
         bottom: BottomMode::Sticky,
         gravity: 9.8,
-        removal: true,
+        removal: magpile::Removal::BeyondCutoff,
         ..Config::empty()
     };
     assert!((c.magnetic_cutoff() - 6.25 * D).abs() < 1e-12);
@@ -630,6 +630,40 @@ fn a_grain_under_the_bottom_freezes_only_when_it_touches_it() {
     w.step(2000).unwrap(); // 30 ms: fallen 5.5 D
     assert!(w.particle(lost).is_none(), "removed beyond the cutoff");
     assert_eq!(w.outflow_total(), 1);
+}
+
+#[test]
+fn the_two_readings_of_the_removal_rule_differ_only_above_the_corner() {
+    // A grain at 8 D, higher than the cutoff (6.25 D), starts 4 mm left of the bottom's end
+    // x = L, moves right at 0.5 m/s and passes x = L after 8 ms. The paper's rule read literally removes it in that step
+    // (it is right of the end and 6.4 mm > 5 mm from the corner). The other reading keeps it
+    // until it has fallen below the bottom's level: from 8 D that takes √(2·8D/g) = 36.1 ms,
+    // when it is 14 mm right of the end, far beyond the cutoff, so it goes in the same step.
+    for (rule, kept_at_10ms, kept_at_35ms) in [
+        (magpile::Removal::BeyondCutoff, false, false),
+        (magpile::Removal::BeyondCutoffBelowBottom, true, true),
+        (magpile::Removal::Off, true, true),
+    ] {
+        let c = Config {
+            bottom: BottomMode::Sticky,
+            gravity: 9.8,
+            removal: rule,
+            ..Config::empty()
+        };
+        let l = c.bottom_length();
+        let mut w = World::new(c).unwrap();
+        let id = w.add_particle(grain(l - 4e-3, 8.0 * D, 0.5, 0.0)).unwrap();
+        w.step(1000).unwrap(); // 5 ms: still left of the end
+        assert!(w.particle(id).is_some(), "{rule:?}: in the box at 5 ms");
+        w.step(1000).unwrap();
+        assert_eq!(w.particle(id).is_some(), kept_at_10ms, "{rule:?} at 10 ms");
+        w.step(5000).unwrap();
+        assert_eq!(w.particle(id).is_some(), kept_at_35ms, "{rule:?} at 35 ms");
+        w.step(400).unwrap(); // 37 ms: below the bottom's level
+        let expect_kept = rule == magpile::Removal::Off;
+        assert_eq!(w.particle(id).is_some(), expect_kept, "{rule:?} at 37 ms");
+        assert_eq!(w.outflow_total(), u64::from(!expect_kept), "{rule:?}");
+    }
 }
 
 #[test]

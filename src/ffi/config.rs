@@ -1,7 +1,7 @@
 //! `magpile_config`: the C mirror of [`crate::Config`], filled by a defaults function.
 
 use super::status::*;
-use crate::{BottomMode, Config, InsertionMode, PaperSet};
+use crate::{BottomMode, Config, InsertionMode, PaperSet, Removal};
 
 /// Insertion mode `fired`: the grain reaches the pile with `impact_speed` (paper sets a, c).
 pub const MAGPILE_INSERTION_FIRED: i32 = 0;
@@ -13,6 +13,15 @@ pub const MAGPILE_BOTTOM_NONE: i32 = 0;
 pub const MAGPILE_BOTTOM_STICKY: i32 = 1;
 /// Elastic, frictional bottom of the same material as the left wall.
 pub const MAGPILE_BOTTOM_ELASTIC: i32 = 2;
+/// Removal off: no grain leaves.
+pub const MAGPILE_REMOVAL_OFF: i32 = 0;
+/// The paper's removal read literally (the default): a grain right of the bottom's end or under
+/// the bottom is removed once farther than the magnetic cutoff from the bottom-right corner,
+/// at any height.
+pub const MAGPILE_REMOVAL_BEYOND_CUTOFF: i32 = 1;
+/// As `MAGPILE_REMOVAL_BEYOND_CUTOFF`, but only once the grain is also below the bottom's level
+/// (y < 0): a grain passing x = L above the corner stays until it has fallen off the end.
+pub const MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM: i32 = 2;
 /// The paper's set (a): fired insertion, no side walls.
 pub const MAGPILE_SET_A: i32 = 0;
 /// The paper's set (b): gentle insertion, no side walls.
@@ -94,7 +103,10 @@ pub struct magpile_config {
     pub left_wall: i32,
     /// `MAGPILE_BOTTOM_NONE`, `_STICKY` or `_ELASTIC` (bottom on y = 0, 0 ≤ x ≤ L).
     pub bottom_mode: i32,
-    /// 1: grains beyond the cutoff from the bottom-right corner are removed (outflow events).
+    /// Which grains are removed (outflow events): `MAGPILE_REMOVAL_BEYOND_CUTOFF` (1, the
+    /// paper's rule: beyond the cutoff from the bottom-right corner, right of the end or under
+    /// the bottom), `MAGPILE_REMOVAL_OFF` (0) or `MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM`
+    /// (2: also below the bottom's level).
     pub removal: i32,
     /// `MAGPILE_INSERTION_FIRED` or `MAGPILE_INSERTION_GENTLE`.
     pub insertion_mode: i32,
@@ -151,7 +163,11 @@ impl magpile_config {
                 BottomMode::Sticky => MAGPILE_BOTTOM_STICKY,
                 BottomMode::Elastic => MAGPILE_BOTTOM_ELASTIC,
             },
-            removal: c.removal as i32,
+            removal: match c.removal {
+                Removal::Off => MAGPILE_REMOVAL_OFF,
+                Removal::BeyondCutoff => MAGPILE_REMOVAL_BEYOND_CUTOFF,
+                Removal::BeyondCutoffBelowBottom => MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM,
+            },
             insertion_mode: match c.insertion_mode {
                 InsertionMode::Fired => MAGPILE_INSERTION_FIRED,
                 InsertionMode::Gentle => MAGPILE_INSERTION_GENTLE,
@@ -212,7 +228,16 @@ impl magpile_config {
                 }
             },
             bottom_length_diameters: self.bottom_length_diameters,
-            removal: flag("removal", self.removal)?,
+            removal: match self.removal {
+                MAGPILE_REMOVAL_OFF => Removal::Off,
+                MAGPILE_REMOVAL_BEYOND_CUTOFF => Removal::BeyondCutoff,
+                MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM => Removal::BeyondCutoffBelowBottom,
+                v => {
+                    return Err(FfiError::Invalid(format!(
+                        "removal must be MAGPILE_REMOVAL_OFF/BEYOND_CUTOFF/BEYOND_CUTOFF_BELOW_BOTTOM (0/1/2), got {v}"
+                    )))
+                }
+            },
             insertion_count: self.insertion_count,
             insertion_interval: self.insertion_interval,
             insertion_mode: match self.insertion_mode {
@@ -318,10 +343,20 @@ mod tests {
             Config::default(),
             Config::empty(),
             Config::paper(PaperSet::C, 6.0),
+            Config {
+                removal: Removal::BeyondCutoffBelowBottom,
+                ..Config::default()
+            },
         ] {
             let back = magpile_config::from_config(&c).to_config().ok().unwrap();
             // The calibrated A is passed as "calibrate", so the configs are equal as written.
             assert_eq!(format!("{back:?}"), format!("{c:?}"));
+        }
+        let mut bad = magpile_config::from_config(&Config::default());
+        bad.removal = 3;
+        match bad.to_config() {
+            Err(FfiError::Invalid(m)) => assert!(m.contains("removal must be"), "{m}"),
+            _ => panic!("removal 3 must be refused as invalid"),
         }
     }
 }
