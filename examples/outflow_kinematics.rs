@@ -31,8 +31,11 @@
 //! * the number of lanes Φ·D̄/⟨v_n⟩: how many single files of touching grains at the mean
 //!   crossing speed would carry the measured flow.
 //!
-//! With `--csv FILE` (after the positional arguments) every kept event is written out
-//! (`step,id,dx_m,y_m,vx_m_per_s,vy_m_per_s`, dx from the bottom's right end).
+//! With `--csv FILE` every kept event is written out (`step,id,dx_m,y_m,vx_m_per_s,vy_m_per_s`,
+//! dx from the bottom's right end); `--from-csv FILE` summarizes such a file instead of
+//! simulating. `--param NAME=VALUE` (repeatable) changes a parameter of the run's
+//! configuration, e.g. `--param removal=below_bottom` for the other reading of the removal rule
+//! (`magpile::Removal`).
 
 use magpile::measure::snapshot::read_snapshot;
 use magpile::{Config, World};
@@ -56,9 +59,13 @@ fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let csv_path = take_flag(&mut args, "--csv");
     let from_csv = take_flag(&mut args, "--from-csv");
+    let mut params = Vec::new();
+    while let Some(p) = take_flag(&mut args, "--param") {
+        params.push(p);
+    }
     let positional = args;
     let Some(dir) = positional.first() else {
-        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--csv FILE | --from-csv FILE]");
+        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--param NAME=VALUE]... [--csv FILE | --from-csv FILE]");
         std::process::exit(2)
     };
     let insertions: u64 = positional
@@ -69,6 +76,13 @@ fn main() {
         &std::fs::read_to_string(format!("{dir}/config.txt")).expect("config.txt"),
     )
     .unwrap_or_else(|e| panic!("{dir}/config.txt: {e}"));
+    for p in &params {
+        let (name, value) = p
+            .split_once('=')
+            .unwrap_or_else(|| panic!("--param wants NAME=VALUE, got {p}"));
+        cfg.set_parameter(name.trim(), value.trim())
+            .unwrap_or_else(|e| panic!("--param {p}: {e}"));
+    }
     let f = cfg.force_ratio;
     cfg.insertion_count = insertions;
     if let Some(path) = from_csv {
@@ -186,10 +200,17 @@ fn read_crossings(path: &str) -> Vec<Crossing> {
         .collect()
 }
 
-/// The speed normal to the boundary crossed (m/s): x̂ for the vertical line (the grain was
-/// still left of the bottom's end the step before), the radial direction for the circle.
+/// Whether the grain left through the vertical line x = L above the circle: the step before,
+/// it was still left of the bottom's end and above its level. (Left of the end and below it,
+/// under the bottom, it crosses the circle.)
+fn through_side(c: &Crossing) -> bool {
+    c.dx <= 0.0 && c.y > 0.0
+}
+
+/// The speed normal to the boundary crossed (m/s): x̂ for the vertical line, the radial
+/// direction for the circle.
 fn normal_speed(c: &Crossing) -> f64 {
-    if c.dx <= 0.0 {
+    if through_side(c) {
         c.vx
     } else {
         (c.vx * c.dx + c.vy * c.y) / c.dx.hypot(c.y)
@@ -208,7 +229,7 @@ fn quantities(avalanches: &[&[Crossing]], d_mean: f64, dt: f64) -> [f64; 8] {
     let flow = gaps as f64 / tau;
     let inside: Vec<&Crossing> = avalanches.iter().flat_map(|a| a.iter()).collect();
     let n = inside.len() as f64;
-    let through_side = inside.iter().filter(|c| c.dx <= 0.0).count() as f64 / n;
+    let side_share = inside.iter().filter(|c| through_side(c)).count() as f64 / n;
     let speed = inside.iter().map(|c| c.vx.hypot(c.vy)).sum::<f64>() / n;
     let v_n = inside.iter().map(|c| normal_speed(c)).sum::<f64>() / n;
     let close = avalanches
@@ -220,14 +241,14 @@ fn quantities(avalanches: &[&[Crossing]], d_mean: f64, dt: f64) -> [f64; 8] {
     let mean_of = |side: bool| {
         let v: Vec<f64> = inside
             .iter()
-            .filter(|c| (c.dx <= 0.0) == side)
+            .filter(|c| through_side(c) == side)
             .map(|c| normal_speed(c))
             .collect();
         v.iter().sum::<f64>() / v.len() as f64
     };
     [
         flow,
-        through_side,
+        side_share,
         speed,
         v_n,
         mean_of(false),
