@@ -35,7 +35,8 @@
 //! dx from the bottom's right end); `--from-csv FILE` summarizes such a file instead of
 //! simulating. `--param NAME=VALUE` (repeatable) changes a parameter of the run's
 //! configuration, e.g. `--param removal=below_bottom` for the other reading of the removal rule
-//! (`magpile::Removal`).
+//! (`magpile::Removal`). `--final FILE` writes the grains at the end as a run's `final.txt` does
+//! (`magpile surface --svg OUT FILE` draws it).
 
 use magpile::measure::snapshot::read_snapshot;
 use magpile::{Config, World};
@@ -59,13 +60,14 @@ fn main() {
     let mut args: Vec<String> = std::env::args().skip(1).collect();
     let csv_path = take_flag(&mut args, "--csv");
     let from_csv = take_flag(&mut args, "--from-csv");
+    let final_path = take_flag(&mut args, "--final");
     let mut params = Vec::new();
     while let Some(p) = take_flag(&mut args, "--param") {
         params.push(p);
     }
     let positional = args;
     let Some(dir) = positional.first() else {
-        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--param NAME=VALUE]... [--csv FILE | --from-csv FILE]");
+        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--param NAME=VALUE]... [--csv FILE] [--final FILE] | RUN_DIR --from-csv FILE");
         std::process::exit(2)
     };
     let insertions: u64 = positional
@@ -143,6 +145,27 @@ fn main() {
                 .unwrap_or_else(|| panic!("grain {} left from farther than 1 mm", e.id));
             c.step = e.step;
             kept.push(c);
+        }
+    }
+    if let Some(path) = final_path {
+        // The layout of a run's final.txt, for `magpile surface --svg`.
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&path).expect("final"));
+        writeln!(
+            out,
+            "# x y r frozen id (m, m, m, 0/1, id): state at the end"
+        )
+        .unwrap();
+        for g in world.particles() {
+            writeln!(
+                out,
+                "{:e} {:e} {:e} {} {}",
+                g.x,
+                g.y,
+                0.5 * g.diameter,
+                g.frozen as u8,
+                g.id
+            )
+            .unwrap();
         }
     }
     if let Some(path) = csv_path {

@@ -12,6 +12,7 @@ use magpile::measure::statistics::{
     collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
     mean_duration_per_size, size_distribution,
 };
+use magpile::{Config, PaperSet};
 
 use super::plot::{Plot, Series, COLORS};
 
@@ -36,18 +37,44 @@ impl Run {
             .unwrap_or_default()
     }
 
+    /// The run's configuration, read from its `config.txt` (None when it is missing or does
+    /// not parse).
+    fn config(&self) -> Option<Config> {
+        let text = std::fs::read_to_string(self.dir.join("config.txt")).ok()?;
+        Config::from_parameter_text(&text).ok()
+    }
+
     /// The bottom's length L (m), from `config.txt` (NaN when it is missing).
     fn bottom_length_m(&self) -> f64 {
-        let config = std::fs::read_to_string(self.dir.join("config.txt")).unwrap_or_default();
-        let value = |name: &str| -> f64 {
-            config
-                .lines()
-                .find_map(|l| l.strip_prefix(name)?.trim_start().strip_prefix('='))
-                .and_then(|v| v.trim().parse().ok())
-                .unwrap_or(f64::NAN)
+        self.config().map_or(f64::NAN, |c| c.bottom_length())
+    }
+
+    /// The parameters in which the run's configuration differs from the paper's model for its
+    /// set and f, other than the seed, the insertions and k (the runs table shows those), as
+    /// `name = value` joined by ", "; empty when there are none, or when `config.txt` is
+    /// missing or unreadable ("?").
+    pub fn other_parameters(&self) -> String {
+        let Some(c) = self.config() else {
+            return "?".into();
         };
-        let mean_diameter = 0.5 * (value("diameter_min") + value("diameter_max"));
-        value("bottom_length_diameters") * mean_diameter
+        let set = match self.text("set").as_str() {
+            "b" => PaperSet::B,
+            "c" => PaperSet::C,
+            _ => PaperSet::A,
+        };
+        let paper = Config {
+            seed: c.seed,
+            insertion_count: c.insertion_count,
+            magnetic_refresh_interval: c.magnetic_refresh_interval,
+            ..Config::paper(set, c.force_ratio)
+        };
+        c.parameters()
+            .into_iter()
+            .zip(paper.parameters())
+            .filter(|((_, v), (_, p))| v != p)
+            .map(|((k, v), _)| format!("{k} = {v}"))
+            .collect::<Vec<_>>()
+            .join(", ")
     }
 
     /// The frozen grains of the final state that lie more than their radius from the bottom's
@@ -474,12 +501,24 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let _ = writeln!(md, "## The runs\n");
     let _ = writeln!(md, "k is the multiple-time-step interval (magnetic forces every k steps; 1 = the paper's model, and every run at f = 0, where there are no magnetic forces).\n");
     let _ = writeln!(md, "H/L is the final pile's top over the bottom's length; fill is its grains' area over the triangle ½·L·H. A heap fills that triangle (fill ≈ 1); a pile with fill below 0.5 is a tower standing at the wall, not a heap, and is left out of the fits and figures.\n");
-    let _ = writeln!(md, "| run | f | set | seed | k | insertions | steady | particles | H/L, fill | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |");
+    // Parameters off the paper's model (other than seed, insertions, k) get a column when any
+    // run has one, so runs of other models are never pooled unnoticed.
+    let others: Vec<String> = runs.iter().map(|r| r.other_parameters()).collect();
+    let any_other = others.iter().any(|o| !o.is_empty());
+    if any_other {
+        let _ = writeln!(md, "\"Other parameters\" lists where a run's configuration differs from the paper's model for its set and f (besides seed, insertions and k).\n");
+    }
     let _ = writeln!(
         md,
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+        "| run | f | set | seed | k | insertions | steady | particles | H/L, fill | angle (deg) | roughness (D) | avalanches | flow (1/s) | wall (s) | ns/particle-step |{}",
+        if any_other { " other parameters |" } else { "" }
     );
-    for r in &runs {
+    let _ = writeln!(
+        md,
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|{}",
+        if any_other { "---|" } else { "" }
+    );
+    for (r, other) in runs.iter().zip(&others) {
         // Runs older than the multiple-time-step mode computed the dipoles every step.
         let k = r
             .values
@@ -487,7 +526,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             .map_or("1", |v| v.as_str());
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.2}, {:.2}{} | {} | {} | {} | {} | {:.0} | {:.0} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {:.0} | {:.2}, {:.2}{} | {} | {} | {} | {} | {:.0} | {:.0} |{}",
             r.name,
             r.num("f"),
             r.text("set"),
@@ -513,6 +552,29 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             ),
             r.num("wall_seconds"),
             r.num("ns_per_particle_step"),
+            if any_other {
+                format!(" {} |", if other.is_empty() { "—" } else { other })
+            } else {
+                String::new()
+            },
+        );
+    }
+    // Runs of one f and set are pooled below; say so when their models differ.
+    let mut mixed: Vec<String> = Vec::new();
+    for (i, a) in runs.iter().enumerate() {
+        for (j, b) in runs.iter().enumerate().skip(i + 1) {
+            if a.num("f") == b.num("f") && a.text("set") == b.text("set") && others[i] != others[j]
+            {
+                mixed.push(format!("{} and {}", a.name, b.name));
+            }
+        }
+    }
+    if !mixed.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Warning:** runs of the same f and set with different parameters are pooled \
+             below (make one report per model): {}.",
+            mixed.join("; ")
         );
     }
 
@@ -1193,5 +1255,52 @@ mod tests {
             .0
             .contains("never drops"));
         assert!(transition_by_size_gamma(&[(0.0, 0.3)]).0.starts_with("n/a"));
+    }
+    #[test]
+    fn a_run_off_the_papers_model_names_its_other_parameters() {
+        let dir = std::env::temp_dir().join(format!("magpile-report-other-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let run = |set: &str, c: &Config| {
+            let text: String = c
+                .parameters()
+                .iter()
+                .map(|(k, v)| format!("{k} = {v}\n"))
+                .collect();
+            std::fs::write(dir.join("config.txt"), text).unwrap();
+            Run {
+                name: "r".into(),
+                dir: dir.clone(),
+                values: [("set".to_string(), format!("\"{set}\""))]
+                    .into_iter()
+                    .collect(),
+            }
+            .other_parameters()
+        };
+        // Seed, insertions and k are in the runs table, not "other".
+        let mut c = Config::paper(PaperSet::B, 6.0);
+        c.seed = 3;
+        c.insertion_count = 500;
+        c.magnetic_refresh_interval = 10;
+        assert_eq!(run("b", &c), "");
+        c.removal = magpile::Removal::BeyondCutoffBelowBottom;
+        assert_eq!(run("b", &c), "removal = below_bottom");
+        let mut c = Config::paper(PaperSet::C, 12.0);
+        c.side_wall_fraction = 0.02;
+        c.time_step = 2.5e-6;
+        assert_eq!(
+            run("c", &c),
+            "time_step = 0.0000025, side_wall_fraction = 0.02"
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+        assert_eq!(run_without_config(), "?");
+    }
+
+    fn run_without_config() -> String {
+        Run {
+            name: "r".into(),
+            dir: PathBuf::from("/nonexistent"),
+            values: BTreeMap::new(),
+        }
+        .other_parameters()
     }
 }
