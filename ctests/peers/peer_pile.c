@@ -13,8 +13,12 @@
  *   yade       (sets a and b, f = 0) Hertz-Mindlin with a tangential spring: static friction,
  *              which magpile lacks, holds a stronger pile, one-sided (set b: the gentle
  *              insertion of lammps/pile.py, emulated in yade/pile.py);
- *   liggghts   (set a, f = 0) tangential no_history, slip damping ~12 times weaker than
- *              gamma_t at rest: a weaker pile, one-sided.
+ *   liggghts   (sets a and b, f = 0) tangential no_history, slip damping ~12 times weaker
+ *              than gamma_t at rest: a weaker pile, one-sided (set b: the same gentle
+ *              insertion, emulated in liggghts/pile.in: the grains arrive at rest, so the
+ *              pile is held by its resting contacts, where the slip damping is the ~12 times
+ *              weaker one, against 4.4 times at a 0.5 m/s impact; the static heaps of
+ *              benchmark 3 are flatter in LIGGGHTS for the same reason: the same direction).
  *
  * A peer case may have several runs, draws of the insertions with other random seeds
  * (run_peers.py's PEERS_PILE_DRAW=k: pile_<set>_<peer>[-f<f>]_draw<k>_series.txt beside draw 1's

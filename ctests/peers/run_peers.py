@@ -8,8 +8,8 @@ Benchmarks (in this order; see docs/peers.md):
     oblique     grain-wall impacts at 0.5 m/s normal speed with tangential speed (friction)
     static      a committed set of disks settles under gravity in a box
     pile        the paper's pile (set a, f = 0; PEERS_PILE_SET, PEERS_PILE_F, PEERS_PILE_GAMMA), shortened;
-                LAMMPS sets a and b at f = 0, a at f > 0; YADE sets a and b at f = 0; LIGGGHTS
-                set a at f = 0
+                LAMMPS sets a and b at f = 0, a at f > 0; YADE and LIGGGHTS sets a and b at
+                f = 0
     dipoles     LAMMPS only: two-dipole forces
     cost        only when asked for (--bench cost): ns per particle-step of magpile and every
                 installed peer on magpile's committed steady piles (benches/data/), all in one
@@ -618,7 +618,7 @@ def pile_set(sets):
 
 def pile_common(sets="a"):
     """Parameters every peer's pile shares at f = 0 (YADE and LIGGGHTS have no dipoles; only
-    the sets in `sets` are emulated: LIGGGHTS the fired insertion, YADE also the gentle one).
+    the sets in `sets` are emulated: both do the fired and the gentle insertion).
     Set (a)'s dict is the one its committed references were made with; set (b) adds the rest
     speed of lammps/pile.py's gentle insertion."""
     chosen = pile_set(sets)
@@ -671,11 +671,13 @@ def yade_pile(exe, work):
     write_pile("yade", yade_version(exe), [shorten(cmd, work)], params, series, final, notes)
 
 def liggghts_pile(exe, work):
-    """Set (a), f = 0, PILE_INSERTIONS insertions: liggghts/pile.in (sticky bottom, fired
-    insertion and removal with variables and a loop in the input script; contact law as in the
-    static pile)."""
-    params = dict(pile_common("a"), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
+    """Set (a) or (b) (PEERS_PILE_SET), f = 0, PILE_INSERTIONS insertions: liggghts/pile.in
+    (sticky bottom, fired or gentle insertion and removal with variables and a loop in the input
+    script, the gentle one as lammps/pile.py; contact law as in the static pile). Set (a)'s
+    parameters and command are the ones its committed references were made with."""
+    params = dict(pile_common("ab"), youngs=M.E, poisson=M.NU, e=M.RESTITUTION, mup=M.MU_PARTICLE,
                   muw=M.MU_WALL, skin=COST_SKIN, chunk=PILE_LIGGGHTS_CHUNK)
+    gentle = params["mode"] == "gentle"
     if params["interval"] % params["chunk"]:
         raise RuntimeError("PEERS_PILE_LIGGGHTS_CHUNK must divide 3000")
     draws = pile_draws(PILE_INSERTIONS + 1)  # one more: pile.in's "next" must not exhaust them
@@ -686,29 +688,42 @@ def liggghts_pile(exe, work):
         f.write("".join(f"{x!r}\n" for _, x in draws))
     vars_ = {"youngs": M.E, "poisson": M.NU, "e": M.RESTITUTION, "mup": M.MU_PARTICLE,
              "muw": M.MU_WALL, "g": M.G, "dt": M.DT, "rho": M.RHO, "L": params["bottom_length"],
-             "rc": params["cutoff"], "clear": M.D_MEAN,
-             "vfire": -math.sqrt(0.5 ** 2 - 2 * M.G * M.D_MEAN),
+             "rc": params["cutoff"], "clear": 0.0 if gentle else M.D_MEAN,
+             "vfire": 0.0 if gentle else -math.sqrt(0.5 ** 2 - 2 * M.G * M.D_MEAN),
              "xhi": params["bottom_length"] + params["cutoff"] + 0.005, "skin": COST_SKIN,
              "interval": params["interval"], "insertions": PILE_INSERTIONS,
              "chunk": params["chunk"], "draws": dfile,
              "offsets": xfile, "out": os.path.join(work, "final.txt")}
+    if gentle:  # laid at rest at y* (clear = vfire = 0), waiting while its support moves
+        vars_.update(gentle=1, vrest=params["rest_speed"])
     log = os.path.join(work, "log.liggghts")
-    cmd = [exe, "-in", os.path.join(HERE, "liggghts", "pile.in"), "-log", log, "-echo", "log"] + var_args(vars_)
+    cmd = [exe, "-in", os.path.join(HERE, "liggghts", "pile.in"), "-log", log, "-echo", "log"]
+    if gentle:  # ~70 000 short runs: the log has it all, pile.out would repeat it
+        cmd += ["-screen", "none"]
+    cmd += var_args(vars_)
     run(cmd, work, os.path.join(work, "pile.out"))
     series = []
+    waited = []  # the insertion of each re-check (set b)
     for line in open(log, errors="replace"):  # the banner has a non-UTF-8 byte
         if line.startswith("SERIES"):
             step, n, frozen = [int(t) for t in line.split()[1:]]
             series.append([step, n, frozen, len(series) + 1 - n])
+        elif line.startswith("WAITED "):
+            waited.append(int(line.split()[1]))
     if len(series) != PILE_INSERTIONS:
         raise RuntimeError(f"{len(series)} SERIES lines in {log}, not {PILE_INSERTIONS}")
     lines = open(vars_["out"]).read().splitlines()
     start = max(i for i, l in enumerate(lines) if l.startswith("ITEM: ATOMS")) + 1
     final = [[float(t) for t in l.split()] for l in lines[start:]]
+    notes = ["insertion draws: random.Random(seed) as lammps/pile.py, passed as the files "
+             "draws and offsets (not in the params); outflow_total = insertions so far - "
+             "grains in the box"]
+    if gentle:
+        notes.append(f"gentle insertion: {len(set(waited))} of {PILE_INSERTIONS} insertions "
+                     f"postponed (their supporting grain not at rest), {len(waited)} re-checks "
+                     "of 10 steps in all")
     write_pile("liggghts", liggghts_version(exe, work), [shorten(cmd, work)], params, series, final,
-               ["insertion draws: random.Random(seed) as lammps/pile.py, passed as the files "
-                "draws and offsets (not in the params); outflow_total = insertions so far - "
-                "grains in the box"])
+               notes)
 
 
 PILE_LIGGGHTS_CHUNK = int(os.environ.get("PEERS_PILE_LIGGGHTS_CHUNK", "300"))
