@@ -92,7 +92,7 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4), sets (a) and (b) at f = 0 (LAMMPS and YADE; set a also LIGGGHTS)
+/// The pile (benchmark 4), sets (a) and (b) at f = 0 (LAMMPS, YADE and LIGGGHTS)
 /// and set (a) at f = 6 (LAMMPS with its dipole torque removed): several minutes each, so not
 /// run by default: `cargo test --release --test peers -- --ignored`. Besides the C program's
 /// checks, the angle of repose of the final snapshots (magpile's seeds and the peers' runs) is
