@@ -258,19 +258,27 @@ fn fc_verdict(bracket: Option<(f64, f64)>, f_span: (f64, f64)) -> &'static str {
 }
 
 /// Where the size distribution changes form: the largest drop of the stretched-exponential
-/// γ between consecutive f (per f, ascending), or n/a with fewer than two fits.
-fn transition_by_size_gamma(gammas: &[(f64, f64)]) -> (String, Option<(f64, f64)>) {
+/// γ between consecutive f (per f, ascending: (f, γ, error of γ)), if that drop exceeds twice
+/// the two fits' combined error; n/a with fewer than two fits.
+fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64, f64)>) {
     let drop = gammas
         .windows(2)
         .map(|w| (w[0], w[1], w[0].1 - w[1].1))
         .max_by(|a, b| a.2.total_cmp(&b.2));
     match drop {
-        Some(((f1, g1), (f2, g2), d)) if d > 0.0 => (
+        Some(((f1, g1, e1), (f2, g2, e2), d)) if d > 2.0 * e1.hypot(e2) => (
             format!(
                 "between f = {f1} and f = {f2}: the largest drop of the size fit's γ ({g1:.2} → \
                  {g2:.2}); a small γ means no characteristic size"
             ),
             Some((f1, f2)),
+        ),
+        Some(((f1, g1, e1), (f2, g2, e2), d)) if d > 0.0 => (
+            format!(
+                "n/a: the size fit's γ never drops by more than twice its error (largest drop \
+                 {g1:.2} ± {e1:.2} → {g2:.2} ± {e2:.2}, between f = {f1} and f = {f2})"
+            ),
+            None,
         ),
         Some(_) => ("n/a: the size fit's γ never drops".into(), None),
         None => ("n/a (fewer than two size fits)".into(), None),
@@ -850,7 +858,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let mut duration_tail_gamma0 = None;
     // Per f (ascending): the log-log slope of ⟨τ⟩(s) and the size fit's γ, for f_c below.
     let mut slopes: Vec<(f64, f64)> = Vec::new();
-    let mut size_gammas: Vec<(f64, f64)> = Vec::new();
+    let mut size_gammas: Vec<(f64, f64, f64)> = Vec::new();
     for (k, (fk, av)) in by_force.iter().enumerate() {
         let f = *fk as f64 / 1000.0;
         let color = COLORS[k % COLORS.len()];
@@ -906,7 +914,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             slopes.push((f, slope));
         }
         if let Some(x) = &sfit {
-            size_gammas.push((f, x.gamma));
+            size_gammas.push((f, x.gamma, x.gamma_error));
         }
         let _ = writeln!(
             md,
@@ -1147,7 +1155,10 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let _ = writeln!(
         md,
         "| regime transition f_c, from the form of P(s) | (a characteristic size below f_c) | {text} | {} |",
-        fc_verdict(bracket, span(&size_gammas))
+        fc_verdict(
+            bracket,
+            span(&size_gammas.iter().map(|g| (g.0, g.1)).collect::<Vec<_>>())
+        )
     );
     for (name, plot) in [
         ("fig3_sizes.svg", &sizes_plot),
@@ -1246,15 +1257,32 @@ mod tests {
 
     #[test]
     fn the_size_form_transition_is_the_largest_drop_of_gamma() {
-        let (text, bracket) =
-            transition_by_size_gamma(&[(4.0, 1.5), (6.0, 1.2), (8.0, 0.85), (10.0, 0.15)]);
+        let e = 0.05;
+        let (text, bracket) = transition_by_size_gamma(&[
+            (4.0, 1.5, e),
+            (6.0, 1.2, e),
+            (8.0, 0.85, e),
+            (10.0, 0.15, e),
+        ]);
         assert!(text.starts_with("between f = 8 and f = 10"), "{text}");
         // f = 7 is not between 8 and 10.
         assert_eq!(fc_verdict(bracket, (4.0, 10.0)), "no");
-        assert!(transition_by_size_gamma(&[(0.0, 0.3), (2.0, 1.0)])
+        assert!(transition_by_size_gamma(&[(0.0, 0.3, e), (2.0, 1.0, e)])
             .0
             .contains("never drops"));
-        assert!(transition_by_size_gamma(&[(0.0, 0.3)]).0.starts_with("n/a"));
+        assert!(transition_by_size_gamma(&[(0.0, 0.3, e)])
+            .0
+            .starts_with("n/a"));
+        // A drop within the errors is no transition: 2.46 ± 0.30 → 2.45 ± 0.42.
+        let (text, bracket) = transition_by_size_gamma(&[(6.0, 2.46, 0.30), (10.0, 2.45, 0.42)]);
+        assert!(
+            text.contains("never drops by more than twice its error"),
+            "{text}"
+        );
+        assert_eq!(bracket, None);
+        // 1.29 ± 0.08 → 0.56 ± 0.04 is one (0.73 > 2 × 0.089).
+        let (_, bracket) = transition_by_size_gamma(&[(6.0, 1.29, 0.08), (8.0, 0.56, 0.04)]);
+        assert_eq!(bracket, Some((6.0, 8.0)));
     }
     #[test]
     fn a_run_off_the_papers_model_names_its_other_parameters() {
