@@ -38,13 +38,11 @@
 //! (`magpile::Removal`). `--final FILE` writes the grains at the end as a run's `final.txt` does
 //! (`magpile surface --svg OUT FILE` draws it).
 
+use magpile::measure::avalanches::PAPER_GAP_THRESHOLD_STEPS;
 use magpile::measure::snapshot::read_snapshot;
 use magpile::{Config, World};
 use std::collections::HashMap;
 use std::io::Write;
-
-/// The gap that ends an avalanche (steps), the paper's 3000.
-const AVALANCHE_GAP_STEPS: u64 = 3000;
 
 #[derive(Clone, Copy)]
 struct Crossing {
@@ -240,6 +238,12 @@ fn normal_speed(c: &Crossing) -> f64 {
     }
 }
 
+/// The spacing along the flow of two consecutive grains of an avalanche, `[previous, next]`:
+/// v_n·Δt of the later one, in mean diameters.
+fn spacing(w: &[Crossing], d_mean: f64, dt: f64) -> f64 {
+    normal_speed(&w[1]) * (w[1].step - w[0].step) as f64 * dt / d_mean
+}
+
 /// The quantities of the table over a set of avalanches (each of two grains or more):
 /// flow (1/s), share through x = L, mean |v| and mean v_n (m/s), mean v_n through the circle
 /// and through x = L (NaN if none), share of spacings below 0.7 D̄, lanes.
@@ -258,7 +262,7 @@ fn quantities(avalanches: &[&[Crossing]], d_mean: f64, dt: f64) -> [f64; 8] {
     let close = avalanches
         .iter()
         .flat_map(|a| a.windows(2))
-        .filter(|w| normal_speed(&w[1]) * (w[1].step - w[0].step) as f64 * dt < 0.7 * d_mean)
+        .filter(|w| spacing(w, d_mean, dt) < 0.7)
         .count() as f64
         / gaps as f64;
     let mean_of = |side: bool| {
@@ -286,7 +290,7 @@ fn summarize(dir: &str, f: f64, kept: &[Crossing], d_mean: f64, dt: f64, what: &
     let mut avalanches: Vec<&[Crossing]> = Vec::new();
     let mut start = 0;
     for i in 1..=kept.len() {
-        if i == kept.len() || kept[i].step - kept[i - 1].step >= AVALANCHE_GAP_STEPS {
+        if i == kept.len() || kept[i].step - kept[i - 1].step >= PAPER_GAP_THRESHOLD_STEPS {
             avalanches.push(&kept[start..i]);
             start = i;
         }
@@ -317,10 +321,7 @@ fn summarize(dir: &str, f: f64, kept: &[Crossing], d_mean: f64, dt: f64, what: &
     }
     let mut spacing: Vec<f64> = big
         .iter()
-        .flat_map(|a| {
-            a.windows(2)
-                .map(|w| normal_speed(&w[1]) * (w[1].step - w[0].step) as f64 * dt / d_mean)
-        })
+        .flat_map(|a| a.windows(2).map(|w| spacing(w, d_mean, dt)))
         .collect();
     spacing.sort_unstable_by(f64::total_cmp);
     let mut angles: Vec<f64> = big
