@@ -16,14 +16,39 @@ use magpile::{Config, PaperSet};
 
 use super::plot::{Plot, Series, COLORS};
 
-/// One run of the sweep.
+/// One run of the sweep, with its configuration and final state read once.
 pub struct Run {
     pub name: String,
     pub dir: PathBuf,
     pub values: BTreeMap<String, String>,
+    /// The run's configuration from its `config.txt`, or why it could not be read.
+    config: Result<Config, String>,
+    /// The run's final state from its `final.txt`, or why it could not be read.
+    final_state: Result<snapshot::Snapshot, String>,
 }
 
 impl Run {
+    /// The run in `dir` with the values of its `summary.json`; reads its `config.txt` and
+    /// `final.txt` (what cannot be read is kept as the reason, see [`Run::problems`]).
+    pub fn new(name: String, dir: PathBuf, values: BTreeMap<String, String>) -> Run {
+        let config_path = dir.join("config.txt");
+        let config = std::fs::read_to_string(&config_path)
+            .map_err(|e| format!("cannot read config.txt: {e}"))
+            .and_then(|text| {
+                Config::from_parameter_text(&text)
+                    .map_err(|e| format!("config.txt: {}", e.message()))
+            });
+        let final_state = snapshot::read_snapshot(&dir.join("final.txt"))
+            .map_err(|e| format!("final.txt: {}", e.message()));
+        Run {
+            name,
+            dir,
+            values,
+            config,
+            final_state,
+        }
+    }
+
     pub fn num(&self, k: &str) -> f64 {
         self.values
             .get(k)
@@ -37,24 +62,30 @@ impl Run {
             .unwrap_or_default()
     }
 
-    /// The run's configuration, read from its `config.txt` (None when it is missing or does
-    /// not parse).
-    fn config(&self) -> Option<Config> {
-        let text = std::fs::read_to_string(self.dir.join("config.txt")).ok()?;
-        Config::from_parameter_text(&text).ok()
+    /// What of the run could not be read (its `config.txt`, its `final.txt`), with the reason:
+    /// the report lists these in a warning, and shows the values that need them as unknown.
+    pub fn problems(&self) -> Vec<String> {
+        [
+            &self.config.as_ref().err(),
+            &self.final_state.as_ref().err(),
+        ]
+        .into_iter()
+        .flatten()
+        .map(|e| e.to_string())
+        .collect()
     }
 
-    /// The bottom's length L (m), from `config.txt` (NaN when it is missing).
+    /// The bottom's length L (m), from `config.txt` (NaN when it cannot be read).
     fn bottom_length_m(&self) -> f64 {
-        self.config().map_or(f64::NAN, |c| c.bottom_length())
+        self.config.as_ref().map_or(f64::NAN, |c| c.bottom_length())
     }
 
     /// The parameters in which the run's configuration differs from the paper's model for its
     /// set and f, other than the seed, the insertions and k (the runs table shows those), as
-    /// `name = value` joined by ", "; empty when there are none, or when `config.txt` is
-    /// missing or unreadable ("?").
+    /// `name = value` joined by ", "; empty when there are none, "?" when `config.txt` cannot
+    /// be read.
     pub fn other_parameters(&self) -> String {
-        let Some(c) = self.config() else {
+        let Ok(c) = &self.config else {
             return "?".into();
         };
         let set = match self.text("set").as_str() {
@@ -81,16 +112,16 @@ impl Run {
     /// segment. A grain freezes where it first touches the segment and never moves again, so
     /// there are none, unless the run was made before the sticky-bottom fix of 2026-12-17,
     /// which froze any grain with y < R over 0 ≤ x ≤ L, also far under the segment (magnetic
-    /// chains hanging from the bottom's right corner). 0 when `final.txt` is missing, unreadable
-    /// or has no `frozen` column.
+    /// chains hanging from the bottom's right corner). 0 when `final.txt` cannot be read or
+    /// has no `frozen` column, or `config.txt` cannot be read.
     pub fn frozen_off_the_bottom(&self) -> usize {
-        let bottom = self.bottom_length_m();
-        let Ok(snap) = snapshot::read_snapshot(&self.dir.join("final.txt")) else {
+        let (Ok(snap), Ok(config)) = (&self.final_state, &self.config) else {
             return 0;
         };
         let Some(frozen) = &snap.frozen else {
             return 0;
         };
+        let bottom = config.bottom_length();
         // The engine's own test, with a relative slack of 1e-9 on the radius for the decimal
         // round trip of the snapshot.
         snap.disks
@@ -104,20 +135,21 @@ impl Run {
 
     /// The final state's shape: (height of the highest grain's top over the bottom's length,
     /// the grains' area over the triangle ½·L·H under the line from the top at the wall to the
-    /// bottom's end). NaN when `final.txt` or `config.txt` is missing.
+    /// bottom's end). NaN when `final.txt` or `config.txt` cannot be read.
     pub fn shape(&self) -> (f64, f64) {
         let bottom = self.bottom_length_m();
-        let Ok(text) = std::fs::read_to_string(self.dir.join("final.txt")) else {
+        let Ok(snap) = &self.final_state else {
             return (f64::NAN, f64::NAN);
         };
-        let (mut top, mut area) = (f64::NAN, 0.0);
-        for line in text.lines().filter(|l| !l.starts_with('#')) {
-            let mut c = line.split_whitespace().map(|t| t.parse::<f64>().ok());
-            if let (Some(Some(_)), Some(Some(y)), Some(Some(r))) = (c.next(), c.next(), c.next()) {
-                top = top.max(y + r);
-                area += std::f64::consts::PI * r * r;
-            }
-        }
+        let top = snap
+            .disks
+            .iter()
+            .fold(f64::NAN, |top, d| top.max(d.y + d.radius));
+        let area: f64 = snap
+            .disks
+            .iter()
+            .map(|d| std::f64::consts::PI * d.radius * d.radius)
+            .sum();
         (top / bottom, area / (0.5 * bottom * top))
     }
 
@@ -125,56 +157,102 @@ impl Run {
     /// the line from its top at the wall to the bottom's end. Heaps, steep or not, fill it
     /// (0.86–1.04 in our runs: the packing fraction, plus the grains above the line); a tower
     /// standing at the wall (set (c) at f = 12: 0.12, see `runs/README.md`) does not, and its
-    /// surface fit is not an angle of repose. Runs without a final state count as heaps.
+    /// surface fit is not an angle of repose. Runs without a readable final state count as
+    /// heaps (the report warns about them).
     pub fn is_heap(&self) -> bool {
         let fill = self.shape().1;
         fill.is_nan() || fill >= 0.5
     }
 
     /// The steps of the outflow events of the steady state (`outflow.csv`), in order.
-    pub fn steady_outflow_steps(&self) -> Vec<u64> {
+    ///
+    /// # Errors
+    /// If `outflow.csv` cannot be read, lacks its header, or has a malformed line (named by
+    /// its number): a report must not silently drop events.
+    pub fn steady_outflow_steps(&self) -> Result<Vec<u64>, String> {
         let start = self.num("steady_state_start_step");
-        let Ok(text) = std::fs::read_to_string(self.dir.join("outflow.csv")) else {
-            return Vec::new();
-        };
-        text.lines()
-            .skip(1)
-            .filter_map(|l| l.split(',').nth(1)?.trim().parse::<u64>().ok())
-            .filter(|&step| start.is_finite() && step as f64 >= start)
-            .collect()
+        let rows = self.csv_rows("outflow.csv", "particle_id,step")?;
+        let mut steps = Vec::with_capacity(rows.len());
+        for (line, cells) in rows {
+            let step: u64 = match cells.as_slice() {
+                [_, step] => step.parse().ok(),
+                _ => None,
+            }
+            .ok_or_else(|| self.bad_line("outflow.csv", line, "not PARTICLE_ID,STEP"))?;
+            if start.is_finite() && step as f64 >= start {
+                steps.push(step);
+            }
+        }
+        Ok(steps)
     }
 
-    /// The run's time step (s), from `config.txt` (the paper's 5 µs when it is absent).
+    /// The rows of the run's CSV file `name` after its header, which must be `header`, as
+    /// (line number, cells).
+    fn csv_rows(&self, name: &str, header: &str) -> Result<Vec<(usize, Vec<String>)>, String> {
+        let path = self.dir.join(name);
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        let mut lines = text.lines();
+        if lines.next().map(str::trim) != Some(header) {
+            return Err(format!(
+                "{}: the first line is not the header `{header}`",
+                path.display()
+            ));
+        }
+        Ok(lines
+            .enumerate()
+            .filter(|(_, l)| !l.trim().is_empty())
+            .map(|(k, l)| (k + 2, l.split(',').map(|c| c.trim().to_string()).collect()))
+            .collect())
+    }
+
+    fn bad_line(&self, name: &str, line: usize, why: &str) -> String {
+        format!("{}:{line}: {why}", self.dir.join(name).display())
+    }
+
+    /// The run's time step (s), from `config.txt` (the paper's 5 µs when it cannot be read).
     pub fn time_step_s(&self) -> f64 {
-        std::fs::read_to_string(self.dir.join("config.txt"))
-            .ok()
-            .and_then(|t| {
-                t.lines()
-                    .find_map(|l| l.strip_prefix("time_step = ")?.trim().parse().ok())
-            })
-            .unwrap_or(PAPER_TIME_STEP_S)
+        self.config
+            .as_ref()
+            .map_or(PAPER_TIME_STEP_S, |c| c.time_step)
     }
 
-    /// The avalanches that started in the steady state.
-    pub fn steady_avalanches(&self) -> Vec<Avalanche> {
+    /// The avalanches that started in the steady state (`avalanches.csv`).
+    ///
+    /// # Errors
+    /// As [`Run::steady_outflow_steps`], for `avalanches.csv`.
+    pub fn steady_avalanches(&self) -> Result<Vec<Avalanche>, String> {
         let start = self.num("steady_state_start_step");
-        let Ok(text) = std::fs::read_to_string(self.dir.join("avalanches.csv")) else {
-            return Vec::new();
-        };
-        text.lines()
-            .skip(1)
-            .filter_map(|l| {
-                let c: Vec<&str> = l.split(',').collect();
-                let a = Avalanche {
-                    start_step: c.first()?.parse().ok()?,
-                    end_step: c.get(1)?.parse().ok()?,
-                    size: c.get(2)?.parse().ok()?,
-                    duration_steps: c.get(3)?.parse().ok()?,
-                    duration_s: c.get(4)?.parse().ok()?,
-                };
-                (start.is_finite() && a.start_step as f64 >= start).then_some(a)
-            })
-            .collect()
+        let rows = self.csv_rows(
+            "avalanches.csv",
+            "start_step,end_step,size,duration_steps,duration_s",
+        )?;
+        let mut out = Vec::with_capacity(rows.len());
+        for (line, c) in rows {
+            let parsed = match c.as_slice() {
+                [start_step, end_step, size, duration_steps, duration_s] => (|| {
+                    Some(Avalanche {
+                        start_step: start_step.parse().ok()?,
+                        end_step: end_step.parse().ok()?,
+                        size: size.parse().ok()?,
+                        duration_steps: duration_steps.parse().ok()?,
+                        duration_s: duration_s.parse().ok()?,
+                    })
+                })(),
+                _ => None,
+            };
+            let a = parsed.ok_or_else(|| {
+                self.bad_line(
+                    "avalanches.csv",
+                    line,
+                    "not START_STEP,END_STEP,SIZE,DURATION_STEPS,DURATION_S",
+                )
+            })?;
+            if start.is_finite() && a.start_step as f64 >= start {
+                out.push(a);
+            }
+        }
+        Ok(out)
     }
 }
 
@@ -202,11 +280,11 @@ fn load_runs(dir: &Path) -> Vec<Run> {
     for e in entries.flatten() {
         let p = e.path();
         if let Ok(text) = std::fs::read_to_string(p.join("summary.json")) {
-            runs.push(Run {
-                name: e.file_name().to_string_lossy().into_owned(),
-                dir: p,
-                values: parse_flat_json(&text),
-            });
+            runs.push(Run::new(
+                e.file_name().to_string_lossy().into_owned(),
+                p,
+                parse_flat_json(&text),
+            ));
         }
     }
     // By name, so that which of two names of one run is kept does not depend on the order
@@ -641,6 +719,24 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
     }
 
+    let unreadable: Vec<String> = runs
+        .iter()
+        .flat_map(|r| {
+            r.problems()
+                .into_iter()
+                .map(move |p| format!("{}: {p}", r.name))
+        })
+        .collect();
+    if !unreadable.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Warning:** files of some runs could not be read; what needs them (the shape, \
+             the other parameters, the old-bottom check, the time step) is unknown or the \
+             default for those runs: {}.",
+            unreadable.join("; ")
+        );
+    }
+
     // Fig. 2.
     let mut angle_plot = Plot {
         title: "Angle of repose (paper Fig. 2, upper)".into(),
@@ -794,8 +890,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         by_force
             .entry(key)
             .or_default()
-            .extend(r.steady_avalanches());
-        let (steps, dt) = (r.steady_outflow_steps(), r.time_step_s());
+            .extend(r.steady_avalanches()?);
+        let (steps, dt) = (r.steady_outflow_steps()?, r.time_step_s());
         inner_gaps.entry(key).or_default().extend(
             steps
                 .windows(2)
@@ -1195,18 +1291,20 @@ mod tests {
 
     #[test]
     fn seeds_of_one_f_carry_the_larger_of_their_errors_and_their_scatter() {
-        let run = |seed: &str, angle: &str| Run {
-            name: format!("f0_seta_seed{seed}"),
-            dir: PathBuf::from("/nonexistent"),
-            values: [
-                ("f", "0"),
-                ("seed", seed),
-                ("angle", angle),
-                ("err", "0.11"),
-            ]
-            .iter()
-            .map(|(k, v)| (k.to_string(), v.to_string()))
-            .collect(),
+        let run = |seed: &str, angle: &str| {
+            Run::new(
+                format!("f0_seta_seed{seed}"),
+                PathBuf::from("/nonexistent"),
+                [
+                    ("f", "0"),
+                    ("seed", seed),
+                    ("angle", angle),
+                    ("err", "0.11"),
+                ]
+                .iter()
+                .map(|(k, v)| (k.to_string(), v.to_string()))
+                .collect(),
+            )
         };
         // The two f = 0 seeds of set (a): sd/√2 = |20.10 − 17.79|/2 = 1.155, far above the
         // combined within-run error 0.11/√2 = 0.078.
@@ -1235,11 +1333,7 @@ mod tests {
             "diameter_min = 1e-3\ndiameter_max = 1e-3\nbottom_length_diameters = 10\n",
         )
         .unwrap();
-        let run = Run {
-            name: "f6_seta_seed1".into(),
-            dir: dir.clone(),
-            values: BTreeMap::new(),
-        };
+        let run = || Run::new("f6_seta_seed1".into(), dir.clone(), BTreeMap::new());
         // Frozen on the bottom, frozen touching the corner from below, free under the corner:
         // all possible with the rule of today.
         let fine = "# x y r frozen id\n\
@@ -1247,11 +1341,79 @@ mod tests {
                     1.0003e-2 -4e-4 5e-4 1 1\n\
                     1e-2 -3e-3 5e-4 0 2\n";
         std::fs::write(dir.join("final.txt"), fine).unwrap();
-        assert_eq!(run.frozen_off_the_bottom(), 0);
+        assert!(run().problems().is_empty(), "{:?}", run().problems());
+        assert_eq!(run().frozen_off_the_bottom(), 0);
         // Frozen 1.5 mm and 2.5 mm under the segment: only the old rule froze them.
         let old = format!("{fine}9.99e-3 -1.5e-3 5e-4 1 3\n9.99e-3 -2.5e-3 5e-4 1 4\n");
         std::fs::write(dir.join("final.txt"), old).unwrap();
-        assert_eq!(run.frozen_off_the_bottom(), 2);
+        assert_eq!(run().frozen_off_the_bottom(), 2);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unreadable_files_of_a_run_are_named_not_skipped() {
+        let dir = std::env::temp_dir().join(format!("magpile-report-bad-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let values: BTreeMap<String, String> = [("steady_state_start_step", "100")]
+            .iter()
+            .map(|(k, v)| (k.to_string(), v.to_string()))
+            .collect();
+        let run = || Run::new("r".into(), dir.clone(), values.clone());
+        // Neither config.txt nor final.txt: both named, the values that need them unknown.
+        let problems = run().problems();
+        assert_eq!(problems.len(), 2, "{problems:?}");
+        assert!(
+            problems[0].starts_with("cannot read config.txt"),
+            "{problems:?}"
+        );
+        assert!(problems[1].starts_with("final.txt"), "{problems:?}");
+        assert_eq!(run().other_parameters(), "?");
+        assert!(run().shape().0.is_nan());
+        // A config.txt that does not parse: the line and the reason.
+        std::fs::write(
+            dir.join("config.txt"),
+            "time_step = 5e-6\nforce_ratio = six\n",
+        )
+        .unwrap();
+        let problems = run().problems();
+        assert!(problems[0].contains("line 2"), "{problems:?}");
+        assert_eq!(run().time_step_s(), PAPER_TIME_STEP_S);
+        std::fs::write(dir.join("config.txt"), "time_step = 2.5e-6\n").unwrap();
+        assert_eq!(run().problems().len(), 1);
+        assert_eq!(run().time_step_s(), 2.5e-6);
+        // The event files: the steady ones kept, a malformed line an error naming it.
+        std::fs::write(
+            dir.join("outflow.csv"),
+            "particle_id,step\n3,50\n4,150\n5,250\n",
+        )
+        .unwrap();
+        assert_eq!(run().steady_outflow_steps(), Ok(vec![150, 250]));
+        std::fs::write(dir.join("outflow.csv"), "particle_id,step\n3,50\n4,1x0\n").unwrap();
+        let e = run().steady_outflow_steps().unwrap_err();
+        assert!(e.ends_with("outflow.csv:3: not PARTICLE_ID,STEP"), "{e}");
+        std::fs::write(dir.join("outflow.csv"), "3,50\n").unwrap();
+        assert!(run().steady_outflow_steps().unwrap_err().contains("header"));
+        let header = "start_step,end_step,size,duration_steps,duration_s\n";
+        std::fs::write(
+            dir.join("avalanches.csv"),
+            format!("{header}50,60,2,10,0.00005\n120,180,3,60,0.0003\n"),
+        )
+        .unwrap();
+        let a = run().steady_avalanches().unwrap();
+        assert_eq!(a.len(), 1);
+        assert_eq!((a[0].start_step, a[0].size), (120, 3));
+        std::fs::write(
+            dir.join("avalanches.csv"),
+            format!("{header}120,180,3,60\n"),
+        )
+        .unwrap();
+        let e = run().steady_avalanches().unwrap_err();
+        assert!(e.contains("avalanches.csv:2:"), "{e}");
+        std::fs::remove_file(dir.join("avalanches.csv")).unwrap();
+        assert!(run()
+            .steady_avalanches()
+            .unwrap_err()
+            .starts_with("cannot read"));
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -1295,13 +1457,13 @@ mod tests {
                 .map(|(k, v)| format!("{k} = {v}\n"))
                 .collect();
             std::fs::write(dir.join("config.txt"), text).unwrap();
-            Run {
-                name: "r".into(),
-                dir: dir.clone(),
-                values: [("set".to_string(), format!("\"{set}\""))]
+            Run::new(
+                "r".into(),
+                dir.clone(),
+                [("set".to_string(), format!("\"{set}\""))]
                     .into_iter()
                     .collect(),
-            }
+            )
             .other_parameters()
         };
         // Seed, insertions and k are in the runs table, not "other".
@@ -1324,11 +1486,6 @@ mod tests {
     }
 
     fn run_without_config() -> String {
-        Run {
-            name: "r".into(),
-            dir: PathBuf::from("/nonexistent"),
-            values: BTreeMap::new(),
-        }
-        .other_parameters()
+        Run::new("r".into(), PathBuf::from("/nonexistent"), BTreeMap::new()).other_parameters()
     }
 }
