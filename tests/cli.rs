@@ -283,7 +283,13 @@ fn run_writes_a_summary_and_its_data() {
     // A copy of the run's files a report reads, as a run directory `to`.
     let copy_run = |to: &std::path::Path| {
         std::fs::create_dir_all(to).unwrap();
-        for f in ["summary.json", "config.txt", "avalanches.csv", "final.txt"] {
+        for f in [
+            "summary.json",
+            "config.txt",
+            "avalanches.csv",
+            "outflow.csv",
+            "final.txt",
+        ] {
             std::fs::copy(dir.join(f), to.join(f)).unwrap();
         }
     };
@@ -362,6 +368,25 @@ fn run_writes_a_summary_and_its_data() {
         String::from_utf8_lossy(&out.stderr).contains("two different runs are named heap_run"),
         "{}",
         String::from_utf8_lossy(&out.stderr)
+    );
+    // A corrupt event file is named with its line, not skipped (input error: exit 2).
+    std::fs::write(
+        sweep.join("heap_run/outflow.csv"),
+        "particle_id,step\n12,40000\n13,4x000\n",
+    )
+    .unwrap();
+    let out = magpile()
+        .arg("report")
+        .arg(&sweep)
+        .arg("--out")
+        .arg(sweep.join("report"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("heap_run/outflow.csv:3: not PARTICLE_ID,STEP"),
+        "{stderr}"
     );
 }
 
