@@ -63,6 +63,7 @@ int main() {
     try {
         magpile_config c;
         ok(magpile_config_paper(MAGPILE_SET_A, 2.0, &c), "config");
+        check(c.removal == MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM, "the default removal rule");
         c.bottom_length_diameters = 10.0;
         c.insertion_count = 150;
         Sim sim(c);
@@ -114,9 +115,12 @@ int main() {
             double cx = std::fmin(std::fmax(p[i], 0.0), length);
             double gap = std::hypot(p[i] - cx, p[i + 1]);
             check(gap >= 0.95 * 0.35e-3, "not inside the bottom plate");
+            // The default removal rule: a grain fallen below the bottom's level is gone once
+            // farther than the cutoff from the corner (above that level it may stand on the
+            // pile's end beyond the cutoff).
             double dx = p[i] - length, dy = p[i + 1];
-            check(dx <= 0.0 || dx * dx + dy * dy <= cutoff * cutoff * (1 + 1e-12),
-                  "no grain beyond the removal distance");
+            check(dy >= 0.0 || dx * dx + dy * dy <= cutoff * cutoff * (1 + 1e-12),
+                  "no grain below the bottom's level beyond the removal distance");
         }
         size_t nc = 0;
         ok(magpile_sim_get_contacts(sim.get(), nullptr, 0, &nc), "contacts");

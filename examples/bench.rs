@@ -9,19 +9,33 @@
 //!
 //! Each pile is loaded from `benches/data/pile_f<f>.txt` into a world with
 //! `Config::paper(PaperSet::A, f)` (insertion every 3000 steps and removal on the right, as in
-//! the paper; dipoles computed every step, or every k steps with `--refresh k`, the
+//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff`; dipoles computed every step, or every k steps with `--refresh k`, the
 //! multiple-time-step mode) and run for `--steps` steps. Reported per pile: ns
 //! per particle-step (wall time of `World::step` over Σ grains × steps, best repeat; also the
 //! thread's CPU time, which on a shared machine leaves out the waits for a core), dipole
 //! pairs within the cutoff (mean of samples taken every 1000 steps, outside the timing) and
 //! pairs per second, and the process's peak resident memory (VmHWM, cumulative over the piles
 //! run so far). See `benches/README.md` for recorded results.
-use magpile::{Config, PaperSet, ParticleState, World};
+use magpile::{Config, PaperSet, ParticleState, Removal, World};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::time::Instant;
 
 const FORCE_RATIOS: [f64; 3] = [0.0, 6.0, 25.0];
+
+/// The removal rule of the benchmark: the one the committed piles were grown with and the peer
+/// harness's LAMMPS emulates on the same piles (the sentence read word for word), so that the
+/// cost ratios compare the same simulation. The default rule differs only for grains above the
+/// corner's level; the cost of a step does not depend on it.
+const REMOVAL: Removal = Removal::BeyondCutoff;
+
+/// The paper's set (a) at `f`, with the benchmark's removal rule.
+fn bench_config(f: f64) -> Config {
+    Config {
+        removal: REMOVAL,
+        ..Config::paper(PaperSet::A, f)
+    }
+}
 
 fn data_path(f: f64) -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
@@ -36,7 +50,7 @@ fn data_path(f: f64) -> PathBuf {
 /// paper's rate (every 3000 steps) so the surface relaxes into the paper's steady state; the
 /// snapshot is the state at the end of phase 2, moving grains included.
 fn regenerate(f: f64, fast: u64, slow: u64) {
-    let mut cfg = Config::paper(PaperSet::A, f);
+    let mut cfg = bench_config(f);
     cfg.insertion_interval = 1000;
     cfg.insertion_count = fast;
     let mut w = World::new(cfg).unwrap();
@@ -55,7 +69,7 @@ fn regenerate(f: f64, fast: u64, slow: u64) {
         w.step(50_000).unwrap();
         report(&w, "fill  ");
     }
-    let mut cfg = Config::paper(PaperSet::A, f);
+    let mut cfg = bench_config(f);
     cfg.insertion_count = slow;
     let mut w = World::from_snapshot(cfg, &w.particles()).unwrap();
     while w.step_count() < slow * 3000 {
@@ -168,7 +182,7 @@ struct Run {
 fn run(f: f64, refresh: u64, grains: &[ParticleState], steps: u64) -> Run {
     let cfg = Config {
         magnetic_refresh_interval: refresh,
-        ..Config::paper(PaperSet::A, f)
+        ..bench_config(f)
     };
     let mut w = World::from_snapshot(cfg, grains).unwrap();
     let chunk = 1000;

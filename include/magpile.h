@@ -60,15 +60,16 @@
 #define MAGPILE_REMOVAL_OFF 0
 
 /**
- * The paper's removal read literally (the default): a grain right of the bottom's end or under
- * the bottom is removed once farther than the magnetic cutoff from the bottom-right corner,
- * at any height.
+ * The paper's removal sentence read word for word (the default before 2026-12-17): a grain
+ * right of the bottom's end or under the bottom is removed once farther than the magnetic
+ * cutoff from the bottom-right corner, at any height (also while it still touches the pile).
  */
 #define MAGPILE_REMOVAL_BEYOND_CUTOFF 1
 
 /**
- * As `MAGPILE_REMOVAL_BEYOND_CUTOFF`, but only once the grain is also below the bottom's level
- * (y < 0): a grain passing x = L above the corner stays until it has fallen off the end.
+ * The default: as `MAGPILE_REMOVAL_BEYOND_CUTOFF`, but only once the grain is also below the
+ * bottom's level (y < 0): a grain passing x = L above the corner stays until it has fallen off
+ * the end. Why this is the default: `magpile::Removal` (Rust docs) and `runs/README.md`.
  */
 #define MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM 2
 
@@ -280,10 +281,11 @@ typedef struct magpile_config {
      */
     int32_t bottom_mode;
     /**
-     * Which grains are removed (outflow events): `MAGPILE_REMOVAL_BEYOND_CUTOFF` (1, the
-     * paper's rule: beyond the cutoff from the bottom-right corner, right of the end or under
-     * the bottom), `MAGPILE_REMOVAL_OFF` (0) or `MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM`
-     * (2: also below the bottom's level).
+     * Which grains are removed (outflow events):
+     * `MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM` (2, the default: fallen below the bottom's
+     * level and beyond the cutoff from the bottom-right corner),
+     * `MAGPILE_REMOVAL_BEYOND_CUTOFF` (1: beyond the cutoff right of the end or under the
+     * bottom, at any height) or `MAGPILE_REMOVAL_OFF` (0).
      */
     int32_t removal;
     /**

@@ -30,19 +30,33 @@ pub enum BottomMode {
 }
 
 /// Which grains leave the system. Each removal is an outflow event.
+///
+/// The paper: "The particles can leave the system on the right side. The particles are
+/// removed from the simulation when their distance from the bottom-right corner is larger than
+/// the magnetic interaction cutoff distance." Which grains have *left* it does not say; the two
+/// readings below differ only for grains above the corner's level, and only at f > 0 by more
+/// than a grain in a few hundred (magnetic chains stand on the pile's end and reach above the
+/// cutoff). The default is [`Removal::BeyondCutoffBelowBottom`] (since 2026-12-17; before, it
+/// was [`Removal::BeyondCutoff`]): a grain that has passed x = L but still touches the pile has
+/// not left the system, and a removal radius equal to the interaction cutoff is there so that
+/// removed grains no longer act on the pile; the paper's account of its own avalanches, long
+/// clusters falling at the system's boundary with durations set by their free fall (s ∝ τ²),
+/// describes grains that fall before they are removed. `runs/README.md` and
+/// `runs/outflow_kinematics/` show what each reading does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Removal {
     /// No grain is removed (a grain falling off the bottom's end falls for ever).
     Off,
-    /// The paper's rule read literally (the default): a grain out of the box, right of the
-    /// bottom's end (x > L) or under the bottom (y < 0), is removed once its distance from the
+    /// The paper's sentence read word for word: a grain out of the box, right of the bottom's
+    /// end (x > L) or under the bottom (y < 0), is removed once its distance from the
     /// bottom-right corner exceeds the magnetic cutoff, at any height. A grain higher than the
-    /// cutoff at the pile's end is out the moment it passes x = L.
+    /// cutoff at the pile's end is out the moment it passes x = L, though it may still touch the
+    /// pile. The default before 2026-12-17 (`removal = beyond_cutoff`, written `true` before).
     BeyondCutoff,
-    /// A reading the paper does not exclude: as [`Removal::BeyondCutoff`], but only once the
-    /// grain is also below the bottom's level (y < 0), i.e. has fallen off the end. A grain
-    /// that passes x = L above the corner stays, with its contacts and dipole interactions,
-    /// until it falls past the cutoff circle (or rests on the pile's end).
+    /// The default: as [`Removal::BeyondCutoff`], but only once the grain is also below the
+    /// bottom's level (y < 0), i.e. has fallen off the end. A grain that passes x = L above the
+    /// corner stays, with its contacts and dipole interactions, until it falls past the cutoff
+    /// circle (or comes to rest on the pile's end). `removal = below_bottom`.
     BeyondCutoffBelowBottom,
 }
 
@@ -125,9 +139,10 @@ pub struct Config {
     pub bottom: BottomMode,
     /// Length L of the bottom in mean diameters (paper: 51.25).
     pub bottom_length_diameters: f64,
-    /// Which grains out of the box are removed (outflow events); the paper's rule by default:
-    /// beyond the bottom's right end or under the bottom, once farther than the magnetic cutoff
-    /// from the bottom-right corner. See [`Removal`].
+    /// Which grains out of the box are removed (outflow events); by default the paper's rule
+    /// as [`Removal::BeyondCutoffBelowBottom`] reads it: fallen below the bottom's level past
+    /// its right end, once farther than the magnetic cutoff from the bottom-right corner. See
+    /// [`Removal`] for the other reading.
     pub removal: Removal,
     /// Total number of grains to insert (paper: 12000); 0 switches insertion off.
     pub insertion_count: u64,
@@ -180,7 +195,7 @@ impl Default for Config {
             left_wall: true,
             bottom: BottomMode::Sticky,
             bottom_length_diameters: 51.25,
-            removal: Removal::BeyondCutoff,
+            removal: Removal::BeyondCutoffBelowBottom,
             insertion_count: 12_000,
             insertion_interval: 3000,
             insertion_mode: InsertionMode::Fired,
@@ -275,10 +290,11 @@ impl Config {
             ),
             (
                 "removal",
-                // true/false as before the third rule existed, so older files read the same.
+                // Files written before the third rule existed say true (beyond_cutoff) or
+                // false (off); they read the same.
                 match c.removal {
                     Removal::Off => "false",
-                    Removal::BeyondCutoff => "true",
+                    Removal::BeyondCutoff => "beyond_cutoff",
                     Removal::BeyondCutoffBelowBottom => "below_bottom",
                 }
                 .into(),
@@ -371,12 +387,15 @@ impl Config {
             "removal" => {
                 c.removal = match v {
                     "below_bottom" => Removal::BeyondCutoffBelowBottom,
+                    "beyond_cutoff" => Removal::BeyondCutoff,
+                    // `true` is what files written before 2026-12-17 say for beyond_cutoff.
                     _ => match flag(v) {
                         Ok(true) => Removal::BeyondCutoff,
                         Ok(false) => Removal::Off,
                         Err(_) => {
                             return Err(Error::InvalidArgument(format!(
-                                "removal: true (the paper's rule), false or below_bottom, got `{v}`"
+                                "removal: below_bottom (the default), beyond_cutoff (the \
+                                 sentence word for word; `true` in older files) or false, got `{v}`"
                             )))
                         }
                     },
@@ -843,7 +862,7 @@ mod tests {
             left_wall: false,
             bottom: BottomMode::Elastic,
             bottom_length_diameters: 51.25 + third,
-            removal: Removal::BeyondCutoffBelowBottom,
+            removal: Removal::BeyondCutoff,
             insertion_count: 12_345,
             insertion_interval: 2999,
             insertion_mode: InsertionMode::Gentle,
@@ -906,7 +925,7 @@ mod tests {
             ),
             (
                 "removal = maybe\n",
-                "removal: true (the paper's rule), false or below_bottom",
+                "removal: below_bottom (the default), beyond_cutoff",
             ),
             ("bottom = soft\n", "bottom: none|sticky|elastic"),
             ("seed 1\n", "line 1: `seed 1` is not NAME = VALUE"),

@@ -115,6 +115,10 @@ int main(int argc, char **argv) {
         OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, force_ratio, &c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
+        /* The peers' scripts remove grains by the removal sentence read word for word (right
+         * of the end or under the bottom, beyond the cutoff from the corner, at any height):
+         * compare like with like (docs/peers.md). */
+        c.removal = MAGPILE_REMOVAL_BEYOND_CUTOFF;
         magpile_sim *sim;
         OK(magpile_sim_create(&c, &sim));
         /* The LAMMPS driver's sampling: after step 1 + k * 3000, just before insertion k + 1

@@ -1472,8 +1472,8 @@ mod tests {
         c.insertion_count = 500;
         c.magnetic_refresh_interval = 10;
         assert_eq!(run("b", &c), "");
-        c.removal = magpile::Removal::BeyondCutoffBelowBottom;
-        assert_eq!(run("b", &c), "removal = below_bottom");
+        c.removal = magpile::Removal::BeyondCutoff;
+        assert_eq!(run("b", &c), "removal = beyond_cutoff");
         let mut c = Config::paper(PaperSet::C, 12.0);
         c.side_wall_fraction = 0.02;
         c.time_step = 2.5e-6;
