@@ -39,9 +39,9 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_SET_C = 2
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 1
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 2
   integer(c_int32_t), parameter :: MAGPILE_VERSION_PATCH = 0
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 100
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 200
 
   ! MAGPILE_WALL_LEFT = UINT64_MAX and MAGPILE_WALL_BOTTOM = UINT64_MAX - 1 read as -1 and -2.
   integer(c_int64_t), parameter :: MAGPILE_WALL_LEFT = -1_c_int64_t

@@ -116,7 +116,7 @@
 /**
  * Minor version of this header.
  */
-#define MAGPILE_VERSION_MINOR 1
+#define MAGPILE_VERSION_MINOR 2
 
 /**
  * Patch version of this header.
@@ -126,7 +126,7 @@
 /**
  * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
  */
-#define MAGPILE_VERSION_NUMBER 100
+#define MAGPILE_VERSION_NUMBER 200
 
 /**
  * An opaque simulation. One thread at a time per simulation; a simulation may move between
