@@ -328,6 +328,59 @@ impl Config {
         ]
     }
 
+    /// The unit and meaning of the parameter `name` of [`Config::parameters`], one line (for
+    /// `magpile run --list-params`); `None` for an unknown name.
+    pub fn parameter_help(name: &str) -> Option<&'static str> {
+        Some(match name {
+            "seed" => "random seed (diameters, insertion positions)",
+            "time_step" => "s; integration time step (paper: 5e-6)",
+            "gravity" => "m/s^2, along -y (paper: 9.8; 0: none)",
+            "density" => "kg/m^3; grain density (paper: 7500, steel)",
+            "diameter_min" => "m; smallest grain diameter (paper: 0.7 mm)",
+            "diameter_max" => "m; largest grain diameter (paper: 0.9 mm)",
+            "diameter_draws" => "a diameter is the mean of this many uniform draws (paper: 4)",
+            "youngs_modulus" => "Pa; grains (paper: 0.015 GPa)",
+            "poisson_ratio" => "grains (not in the paper; assumed)",
+            "wall_youngs_modulus" => "Pa; walls and bottom",
+            "wall_poisson_ratio" => "walls and bottom",
+            "damping_constant" => {
+                "s; Kuwabara-Kono A, or `calibrated` from restitution at restitution_speed"
+            }
+            "restitution" => "normal restitution the calibration aims at (paper: 0.86)",
+            "restitution_speed" => "m/s; head-on speed of the calibration",
+            "friction_particle" => "sliding friction grain-grain (paper: 0.5)",
+            "friction_wall" => "sliding friction grain-wall and side walls (paper: 0.7)",
+            "tangential_viscosity" => "kg/s; viscous regularization of Coulomb friction",
+            "force_ratio" => "interparticle force ratio f = F_m/(m g) of two mean grains",
+            "force_ratio_gravity" => "m/s^2; the g in the definition of f",
+            "magnetic_cutoff_diameters" => "mean diameters; dipole cutoff (paper: 6.25)",
+            "left_wall" => "true/false; the frictional wall at x = 0",
+            "bottom" => "sticky (paper) | elastic | none",
+            "bottom_length_diameters" => "mean diameters; bottom length L (paper: 51.25)",
+            "removal" => {
+                "below_bottom (fallen below the bottom past its end, beyond the cutoff from the \
+                 corner) | beyond_cutoff (right of the end or under the bottom, any height) | false"
+            }
+            "insertion_count" => "grains to insert (paper: 12000; 0: none)",
+            "insertion_interval" => "steps between insertions (paper: 3000)",
+            "insertion_mode" => "fired (sets a, c) | gentle (set b)",
+            "impact_speed" => "m/s; speed of a fired grain at impact (paper: 0.5)",
+            "fired_clearance_diameters" => {
+                "mean diameters; start height of a fired grain above the pile"
+            }
+            "insertion_wall_gap_diameters" => "grain diameters; largest gap to the left wall",
+            "insertion_rest_speed" => "m/s; gentle insertion waits while its support is faster",
+            "side_wall_fraction" => {
+                "eta; share of the normal forces on the side walls (set c: 0.04)"
+            }
+            "max_speed" => "m/s; a faster grain stops the run as unstable",
+            "magnetic_refresh_interval" => {
+                "steps; magnetic forces every k steps (1: the paper's model)"
+            }
+            _ => return None,
+        })
+    }
+
     /// Sets one parameter by name from its text, as `magpile run --param NAME=VALUE` does
     /// (names and forms as [`Config::parameters`] writes them; booleans also as 1/0, yes/no,
     /// on/off). Fails with [`Error::InvalidArgument`] on an unknown name or a value that does
@@ -431,17 +484,20 @@ impl Config {
     }
 
     /// Reads `name = value` lines, as a run's `config.txt` holds them, over
-    /// `Config::default()` (blank lines and `#` comments are skipped): a run's file gives back
-    /// its configuration to the bit. A name the text does not give keeps its default, so a file
+    /// `Config::default()` (blank lines and `#` comments, also after a setting, are skipped; so
+    /// `magpile run --list-params` reads back as the defaults): a run's file gives back its
+    /// configuration to the bit. A name the text does not give keeps its default, so a file
     /// written before a parameter existed reads as that parameter's default (e.g.
-    /// `magnetic_refresh_interval = 1`, every step). Fails on a line without ` = `, a
+    /// `magnetic_refresh_interval = 1`, every step). Every `config.txt` ever written names
+    /// `removal`, whose default changed in 0.2.0. Fails on a line without ` = `, a
     /// repeated name, or what [`Config::set_parameter`] refuses; the message gives the line.
     pub fn from_parameter_text(text: &str) -> Result<Config> {
         let mut c = Config::default();
         let mut seen: Vec<&str> = Vec::new();
         for (n, line) in text.lines().enumerate() {
-            let line = line.trim();
-            if line.is_empty() || line.starts_with('#') {
+            // `#` starts a comment, also after a setting (no value contains one).
+            let line = line.split('#').next().unwrap_or_default().trim();
+            if line.is_empty() {
                 continue;
             }
             let (name, value) = line.split_once('=').ok_or_else(|| {
@@ -906,6 +962,18 @@ mod tests {
         names.sort_unstable();
         names.dedup();
         assert_eq!(names.len(), n);
+    }
+
+    #[test]
+    fn every_parameter_has_a_help_line() {
+        for (name, _) in Config::default().parameters() {
+            let help = Config::parameter_help(name);
+            assert!(
+                help.is_some_and(|h| !h.is_empty()),
+                "{name} has no help line"
+            );
+        }
+        assert_eq!(Config::parameter_help("friction_wal"), None);
     }
 
     #[test]

@@ -424,7 +424,14 @@ fn bad_run_options_exit_2() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("MAGPILE_SIMD=`avx9`"));
     let out = magpile().args(["run", "--list-params"]).output().unwrap();
-    assert!(String::from_utf8_lossy(&out.stdout).contains("tangential_viscosity = 0.02"));
+    let listed = String::from_utf8_lossy(&out.stdout);
+    assert!(listed.contains("tangential_viscosity = 0.02"));
+    // With its comments (unit and meaning), the list reads back as the defaults.
+    assert!(listed.contains("# kg/s"), "{listed}");
+    assert_eq!(
+        magpile::Config::from_parameter_text(&listed).unwrap(),
+        magpile::Config::default()
+    );
 }
 
 fn files_without_timing(dir: &std::path::Path) -> Vec<(String, String)> {

@@ -219,8 +219,11 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                 params.push((k.trim().to_string(), v.trim().to_string()));
             }
             "--list-params" => {
+                // NAME = DEFAULT, then the unit and meaning as a comment.
                 for (k, v) in Config::default().parameters() {
-                    println!("{k} = {v}");
+                    let setting = format!("{k} = {v}");
+                    let help = Config::parameter_help(k).unwrap_or_default();
+                    println!("{setting:<40} # {help}");
                 }
                 return Ok(None);
             }
