@@ -221,6 +221,11 @@ fn run_writes_a_summary_and_its_data() {
     assert_eq!(json_number(&summary, "f"), 2.0);
     assert_eq!(json_number(&summary, "seed"), 3.0);
     assert_eq!(json_number(&summary, "steps"), 40.0 * 3000.0);
+    // The default removal rule, named in the summary.
+    assert!(
+        summary.contains("\"removal\": \"below_bottom\""),
+        "{summary}"
+    );
     assert!(summary.contains("\"set\": \"b\""));
     for f in [
         "config.txt",

@@ -1131,6 +1131,20 @@ impl Summary {
                 "magnetic_refresh_interval".into(),
                 Json::Int(world.config().magnetic_refresh_interval),
             ),
+            // The removal rule as config.txt writes it (below_bottom, beyond_cutoff, false):
+            // the model choice that most changes the avalanches above f ≈ 4.
+            (
+                "removal".into(),
+                Json::Str(
+                    world
+                        .config()
+                        .parameters()
+                        .into_iter()
+                        .find(|(k, _)| *k == "removal")
+                        .map(|(_, v)| v)
+                        .unwrap_or_default(),
+                ),
+            ),
             (
                 "instruction_set".into(),
                 Json::Str(magpile::instruction_set().into()),
