@@ -440,18 +440,17 @@ impl Config {
             "removal" => {
                 c.removal = match v {
                     "below_bottom" => Removal::BeyondCutoffBelowBottom,
-                    "beyond_cutoff" => Removal::BeyondCutoff,
-                    // `true` is what files written before 2026-12-17 say for beyond_cutoff.
-                    _ => match flag(v) {
-                        Ok(true) => Removal::BeyondCutoff,
-                        Ok(false) => Removal::Off,
-                        Err(_) => {
-                            return Err(Error::InvalidArgument(format!(
-                                "removal: below_bottom (the default), beyond_cutoff (the \
-                                 sentence word for word; `true` in older files) or false, got `{v}`"
-                            )))
-                        }
-                    },
+                    // `true` is what files written before 0.2.0 say for beyond_cutoff. Other
+                    // spellings of "on" (1, yes, on) are refused: they could be meant as the
+                    // default, which is below_bottom.
+                    "beyond_cutoff" | "true" => Removal::BeyondCutoff,
+                    "false" | "off" | "no" | "0" => Removal::Off,
+                    _ => {
+                        return Err(Error::InvalidArgument(format!(
+                            "removal: below_bottom (the default), beyond_cutoff (the sentence \
+                             word for word; `true` in older files) or false, got `{v}`"
+                        )))
+                    }
                 }
             }
             "insertion_count" => c.insertion_count = int(v)?,
@@ -990,6 +989,10 @@ mod tests {
             (
                 "time_step = fast\n",
                 "line 1: time_step: `fast` is not a valid number",
+            ),
+            (
+                "removal = on\n",
+                "removal: below_bottom (the default), beyond_cutoff",
             ),
             (
                 "removal = maybe\n",
