@@ -15,11 +15,13 @@
 //! * `base only`: only the frozen grains; the pile regrows on the same base.
 //!
 //! Each prints the time-averaged angle of repose and roughness over the second half of its
-//! insertions (surface every 500 steps, as in a run), with the standard error of the mean of
-//! 10 blocks, and the grains in the system at the end. If the whole pile keeps its angle and
+//! insertions (surface every 500 steps, as in a run), with the standard error of the mean from
+//! the library's blocking analysis (the one `magpile run` uses), and the grains in the system at
+//! the end. If the whole pile keeps its angle and
 //! the regrown one does not, the memory is in the core; if both keep it, in the base.
 
 use magpile::measure::snapshot::read_snapshot;
+use magpile::measure::statistics::block_average_owned;
 use magpile::observe::{ObserverOptions, PileObserver};
 use magpile::{Config, PaperSet, World};
 
@@ -75,10 +77,16 @@ fn main() {
             .filter(|s| s.step >= steps / 2)
             .copied()
             .collect();
-        let (angle, angle_err) =
-            mean_and_block_error(&samples.iter().map(|s| s.angle_deg).collect::<Vec<_>>());
-        let (rough, rough_err) =
-            mean_and_block_error(&samples.iter().map(|s| s.roughness_d).collect::<Vec<_>>());
+        let average = |v: Vec<f64>| {
+            block_average_owned(v).unwrap_or_else(|e| {
+                eprintln!("pile_memory: {name}: cannot average the surface samples: {e}");
+                std::process::exit(1)
+            })
+        };
+        let angle = average(samples.iter().map(|s| s.angle_deg).collect());
+        let rough = average(samples.iter().map(|s| s.roughness_d).collect());
+        let (angle, angle_err, rough, rough_err) =
+            (angle.mean, angle.std_error, rough.mean, rough.std_error);
         println!(
             "| {name} | {} | {} | {angle:.2} ± {angle_err:.2} | {rough:.3} ± {rough_err:.3} | {} |",
             start.len(),
@@ -86,19 +94,4 @@ fn main() {
             samples.len()
         );
     }
-}
-
-/// Mean and the standard error of the mean of 10 consecutive blocks.
-fn mean_and_block_error(v: &[f64]) -> (f64, f64) {
-    let blocks = 10;
-    let len = v.len() / blocks;
-    if len == 0 {
-        return (f64::NAN, f64::NAN);
-    }
-    let means: Vec<f64> = (0..blocks)
-        .map(|b| v[b * len..(b + 1) * len].iter().sum::<f64>() / len as f64)
-        .collect();
-    let m = means.iter().sum::<f64>() / blocks as f64;
-    let var = means.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (blocks - 1) as f64;
-    (m, (var / blocks as f64).sqrt())
 }
