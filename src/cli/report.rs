@@ -363,6 +363,11 @@ fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64,
     }
 }
 
+/// The largest f at which the multiple-time-step mode (k = 10) was shown to keep a pile's
+/// angle, roughness and flow within their errors (`docs/multiple_time_step.md`: f = 6, four
+/// seeds per mode).
+const MTS_VALIDATED_UP_TO_F: f64 = 6.0;
+
 /// Poisson deviance per degree of freedom above which a fitted form is said not to fit: for a
 /// true model the deviance of ~10 well-filled bins is distributed like χ² with 10 degrees of
 /// freedom, which exceeds 2 × 10 with probability 0.03.
@@ -661,6 +666,25 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             "\n**Warning:** runs of the same f and set with different parameters are pooled \
              below (make one report per model): {}.",
             mixed.join("; ")
+        );
+    }
+
+    // The multiple-time-step mode beyond the force ratio where it was validated.
+    let k_beyond: Vec<&str> = runs
+        .iter()
+        .filter(|r| r.num("f") > MTS_VALIDATED_UP_TO_F && r.num("magnetic_refresh_interval") > 1.0)
+        .map(|r| r.name.as_str())
+        .collect();
+    if !k_beyond.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n**Note:** {} of {} runs computed the magnetic forces every k > 1 steps at f above \
+             {MTS_VALIDATED_UP_TO_F}, where that mode was validated against the exact one \
+             (`docs/multiple_time_step.md`); at f = 25 one paper-length run per mode differed by \
+             2.0, 2.1 and 4.4 combined σ in angle, roughness and flow: {}.",
+            k_beyond.len(),
+            runs.len(),
+            k_beyond.join(", ")
         );
     }
 
