@@ -42,6 +42,22 @@ struct Collision {
     restitution: f64,
 }
 
+/// Steps `w` one at a time until its first contact (of any kind) has opened again, and
+/// returns how many steps there was a contact. Fails if nothing touches within 200 000 steps.
+fn steps_in_contact(w: &mut World) -> u64 {
+    let (mut in_contact, mut touched) = (0u64, false);
+    for _ in 0..200_000 {
+        w.step(1).unwrap();
+        if !w.contacts().is_empty() {
+            in_contact += 1;
+            touched = true;
+        } else if touched {
+            return in_contact;
+        }
+    }
+    panic!("no contact opened within 200 000 steps (touched: {touched})");
+}
+
 /// Two mean grains approaching head-on along x with relative speed `v`, no gravity, no walls.
 fn head_on(cfg: Config, v: f64) -> Collision {
     let dt = cfg.time_step;
@@ -50,17 +66,7 @@ fn head_on(cfg: Config, v: f64) -> Collision {
     let gap = 2.5 * v * dt;
     w.add_particle(grain(0.0, 0.0, 0.5 * v, 0.0)).unwrap();
     w.add_particle(grain(D + gap, 0.0, -0.5 * v, 0.0)).unwrap();
-    let (mut in_contact, mut touched) = (0u64, false);
-    for _ in 0..200_000 {
-        w.step(1).unwrap();
-        if !w.contacts().is_empty() {
-            in_contact += 1;
-            touched = true;
-        } else if touched {
-            break;
-        }
-    }
-    assert!(touched, "the grains never met");
+    let in_contact = steps_in_contact(&mut w);
     w.step(2).unwrap();
     let (vx, _) = w.velocities();
     let rel = vx[1] - vx[0];
@@ -80,17 +86,7 @@ fn on_wall(cfg: Config, v: f64) -> Collision {
     .unwrap();
     w.add_particle(grain(D / 2.0 + 2.5 * v * dt, 0.0, -v, 0.0))
         .unwrap();
-    let (mut in_contact, mut touched) = (0u64, false);
-    for _ in 0..200_000 {
-        w.step(1).unwrap();
-        if !w.contacts().is_empty() {
-            in_contact += 1;
-            touched = true;
-        } else if touched {
-            break;
-        }
-    }
-    assert!(touched);
+    let in_contact = steps_in_contact(&mut w);
     w.step(2).unwrap();
     Collision {
         duration: in_contact as f64 * dt,
