@@ -395,9 +395,88 @@ fn run_writes_a_summary_and_its_data() {
     );
 }
 
+/// `magpile status` tells done, running, stopped (with a checkpoint, or a stale lock) and
+/// restarting runs apart, with the steps reached of the run's total.
+#[test]
+fn status_tells_the_state_of_each_run() {
+    let sweep = tmp("status");
+    let done = sweep.join("done_run");
+    let out = magpile()
+        .args(["run", "--f", "0", "--insertions", "3", "--quiet"])
+        .args(["--param", "bottom_length_diameters=10", "--out"])
+        .arg(&done)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let config = std::fs::read_to_string(done.join("config.txt")).unwrap();
+    // Fabricated folders: the configuration of a 3-insertion run (9000 steps), counts up to
+    // step 1500, with or without a checkpoint file and a lock.
+    let make = |name: &str, checkpoint: bool, lock: Option<String>| {
+        let d = sweep.join(name);
+        std::fs::create_dir_all(&d).unwrap();
+        std::fs::write(d.join("config.txt"), &config).unwrap();
+        std::fs::write(d.join("counts.csv"), "step,particles\n1000,1\n1500,2\n").unwrap();
+        if checkpoint {
+            std::fs::write(d.join("checkpoint.bin"), "x").unwrap();
+        }
+        if let Some(l) = lock {
+            std::fs::write(d.join("lock"), l).unwrap();
+        }
+    };
+    make(
+        "running_run",
+        true,
+        Some(format!("{}\n", std::process::id())),
+    );
+    make("stopped_run", true, None);
+    make("stale_run", true, Some("4294967294\n".into()));
+    make("restart_run", false, None);
+    let out = magpile().arg("status").arg(&sweep).output().unwrap();
+    assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = |name: &str| {
+        text.lines()
+            .find(|l| l.contains(&format!("{name}:")))
+            .unwrap_or_else(|| panic!("no line for {name}:\n{text}"))
+            .to_string()
+    };
+    assert!(
+        line("done_run").contains("done (step 9000 of 9000 (100 %)"),
+        "{text}"
+    );
+    assert!(
+        line("running_run").contains(&format!("running, process {}", std::process::id())),
+        "{text}"
+    );
+    assert!(
+        line("running_run").contains("step 1500 of 9000 (17 %)"),
+        "{text}"
+    );
+    assert!(
+        line("stopped_run").contains("resumes from its last checkpoint"),
+        "{text}"
+    );
+    assert!(
+        line("stale_run").contains("stale lock of process 4294967294"),
+        "{text}"
+    );
+    assert!(
+        line("restart_run").contains("no checkpoint: starts again"),
+        "{text}"
+    );
+    // One run folder given directly; a folder without runs; a flag is refused.
+    let out = magpile().arg("status").arg(&done).output().unwrap();
+    assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1);
+    let empty = tmp("status-empty");
+    let out = magpile().arg("status").arg(&empty).output().unwrap();
+    assert!(String::from_utf8_lossy(&out.stdout).contains("no run folder"));
+    let out = magpile().args(["status", "--all"]).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+}
+
 #[test]
 fn every_command_answers_help() {
-    for command in ["run", "sweep", "report", "surface"] {
+    for command in ["run", "sweep", "report", "surface", "status"] {
         for flag in ["--help", "-h"] {
             let out = magpile().args([command, flag]).output().unwrap();
             assert_ok(&out);
@@ -612,6 +691,17 @@ fn a_run_directory_is_locked_and_sweeps_keep_their_order() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("in use by process"), "{err}");
     assert!(!dir.join("summary.json").exists() && !dir.join("counts.csv").exists());
+    // The same live process id, with this boot's id: held.
+    let boot = std::fs::read_to_string("/proc/sys/kernel/random/boot_id").unwrap();
+    let me = std::process::id();
+    std::fs::write(dir.join("lock"), format!("{me} {}\n", boot.trim())).unwrap();
+    assert_eq!(run(&dir).status.code(), Some(2));
+    // A live process id from another boot (the id may have been reused since): stale. The run
+    // takes the lock over and writes its own (process id and this boot's id) while it runs.
+    std::fs::write(dir.join("lock"), format!("{me} an-earlier-boot\n")).unwrap();
+    assert_ok(&run(&dir));
+    assert!(dir.join("summary.json").exists());
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
     // A process id above Linux's limit (2^22) has no /proc entry: a stale lock.
     std::fs::write(dir.join("lock"), "4294967294\n").unwrap();
     assert_ok(&run(&dir));

@@ -51,6 +51,9 @@ USAGE
                                   the paper's figures (SVG) and report.md from one sweep
                                   folder or several (a run in two folders is an error;
                                   several folders need --out)
+  magpile status DIR...           the state of every run under DIR (or of DIR itself): done,
+                                  running (and by which process), stopped with a checkpoint to
+                                  resume from, or a stale lock; steps reached of the run's total
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -95,7 +98,7 @@ fn main() -> ExitCode {
         None => quick_default(),
         // `magpile COMMAND --help` (or -h) anywhere among a command's arguments: the usage,
         // which covers every command, instead of an "unknown option" error.
-        Some("run" | "surface" | "sweep" | "report")
+        Some("run" | "surface" | "sweep" | "report" | "status")
             if args[1..].iter().any(|a| a == "--help" || a == "-h") =>
         {
             print!("{USAGE}");
@@ -105,6 +108,7 @@ fn main() -> ExitCode {
         Some("surface") => surface(&args[1..]),
         Some("sweep") => sweep(&args[1..]),
         Some("report") => report_command(&args[1..]),
+        Some("status") => status_command(&args[1..]),
         Some("help" | "--help" | "-h") => {
             print!("{USAGE}");
             Ok(())
@@ -349,6 +353,10 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
             )));
         }
     }
+    // The configuration is in the folder while the run goes (`magpile status` reads it).
+    if let Some(dir) = &opts.out {
+        write_file(dir.join("config.txt"), &config_text(&cfg, opts))?;
+    }
     let checkpoint_path = opts
         .out
         .as_ref()
@@ -480,11 +488,39 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     Ok(())
 }
 
-/// `DIR/lock`: the id of the process that runs in DIR, so that two processes (two sweeps over
-/// one directory, or a `run` started twice) never write the same run. Removed when the run
-/// ends, however it ends, short of the process being killed; a lock left by a process that no
-/// longer exists (checked in /proc) is taken over.
+/// `DIR/lock`: the id of the process that runs in DIR and the id of the machine's boot, so
+/// that two processes (two sweeps over one directory, or a `run` started twice) never write the
+/// same run. Removed when the run ends, however it ends, short of the process being killed; a
+/// lock left by a process that no longer exists (checked in /proc) or written before the
+/// machine last booted (a process id may be reused since) is taken over.
 struct RunLock(PathBuf);
+
+/// This boot's id (`/proc/sys/kernel/random/boot_id`), if the system has one.
+fn boot_id() -> Option<String> {
+    std::fs::read_to_string("/proc/sys/kernel/random/boot_id")
+        .ok()
+        .map(|t| t.trim().to_string())
+        .filter(|t| !t.is_empty())
+}
+
+/// Whether the process named by a lock's text (`PID` or `PID BOOT_ID`) may still hold it:
+/// false when its boot is not this one or (with /proc) the process is gone; true when it
+/// cannot be told (no /proc, unreadable text).
+fn lock_holder_alive(text: &str) -> bool {
+    let mut words = text.split_whitespace();
+    let Some(pid) = words.next().and_then(|w| w.parse::<u32>().ok()) else {
+        return true;
+    };
+    if let (Some(theirs), Some(ours)) = (words.next(), boot_id()) {
+        if theirs != ours {
+            return false;
+        }
+    }
+    if !std::path::Path::new("/proc/self").exists() {
+        return true;
+    }
+    std::path::Path::new(&format!("/proc/{pid}")).exists()
+}
 
 impl RunLock {
     fn take(dir: &std::path::Path) -> Result<RunLock, Failure> {
@@ -497,22 +533,19 @@ impl RunLock {
                 .open(&path)
             {
                 Ok(mut f) => {
-                    writeln!(f, "{me}").map_err(|e| {
+                    let boot = boot_id().unwrap_or_default();
+                    writeln!(f, "{me} {boot}").map_err(|e| {
                         Failure::Run(format!("cannot write {}: {e}", path.display()))
                     })?;
                     return Ok(RunLock(path));
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
-                    let holder = std::fs::read_to_string(&path)
-                        .ok()
-                        .and_then(|t| t.trim().parse::<u32>().ok());
-                    let alive = match holder {
-                        Some(pid) if std::path::Path::new("/proc/self").exists() => {
-                            std::path::Path::new(&format!("/proc/{pid}")).exists()
-                        }
-                        // No /proc to ask, or an unreadable lock: assume it is held.
-                        _ => true,
-                    };
+                    let text = std::fs::read_to_string(&path).unwrap_or_default();
+                    let holder = text
+                        .split_whitespace()
+                        .next()
+                        .and_then(|w| w.parse::<u32>().ok());
+                    let alive = lock_holder_alive(&text);
                     if alive {
                         return Err(Failure::Busy(format!(
                             "{} is in use by process {} ({}); if no magpile is running there, \
@@ -720,6 +753,97 @@ fn load_run_checkpoint(
 
 // ---------------------------------------------------------------------------------------
 // report
+
+/// `magpile status DIR...`: one line per run directory under each DIR (or DIR itself when it
+/// is a run: it has a `config.txt`, `counts.csv`, checkpoint or lock), in name order.
+fn status_command(args: &[String]) -> Result<(), Failure> {
+    if args.is_empty() {
+        return Err(Failure::Usage("status needs a run or sweep folder".into()));
+    }
+    if let Some(flag) = args.iter().find(|a| a.starts_with("--")) {
+        return Err(Failure::Usage(format!("unexpected argument `{flag}`")));
+    }
+    for dir in args.iter().map(PathBuf::from) {
+        let is_run = |p: &std::path::Path| {
+            ["config.txt", "counts.csv", "checkpoint.bin", "lock"]
+                .iter()
+                .any(|f| p.join(f).exists())
+        };
+        let mut runs: Vec<PathBuf> = if is_run(&dir) {
+            vec![dir.clone()]
+        } else {
+            std::fs::read_dir(&dir)
+                .map_err(|e| Failure::Input(format!("cannot read {}: {e}", dir.display())))?
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| is_run(p))
+                .collect()
+        };
+        runs.sort();
+        if runs.is_empty() {
+            println!("{}: no run folder under it", dir.display());
+        }
+        for run in runs {
+            println!("{}: {}", run.display(), run_state(&run));
+        }
+    }
+    Ok(())
+}
+
+/// What state the run in `dir` is in, in words (see `magpile status`).
+fn run_state(dir: &std::path::Path) -> String {
+    // Steps of the whole run by its configuration (insertions × interval; a run with
+    // --extra-steps goes on after that) and the last step its count series reached.
+    let total = std::fs::read_to_string(dir.join("config.txt"))
+        .ok()
+        .and_then(|t| Config::from_parameter_text(&t).ok())
+        .map(|c| c.insertion_count * c.insertion_interval);
+    let reached = std::fs::read_to_string(dir.join("counts.csv"))
+        .ok()
+        .and_then(|t| t.lines().last()?.split(',').next()?.parse::<u64>().ok());
+    let progress = match (reached, total) {
+        (Some(r), Some(t)) if t > 0 => {
+            format!("step {r} of {t} ({:.0} %)", 100.0 * r as f64 / t as f64)
+        }
+        (Some(r), _) => format!("step {r}"),
+        _ => "no steps recorded".into(),
+    };
+    if dir.join("summary.json").exists() {
+        let wall = std::fs::read_to_string(dir.join("summary.json"))
+            .ok()
+            .and_then(|t| {
+                report::parse_flat_json(&t)
+                    .get("wall_seconds")?
+                    .parse::<f64>()
+                    .ok()
+            });
+        return match wall {
+            Some(w) => format!("done ({progress}, {w:.0} s)"),
+            None => format!("done ({progress})"),
+        };
+    }
+    let checkpoint = dir.join("checkpoint.bin").exists();
+    let lock = std::fs::read_to_string(dir.join("lock")).ok();
+    let holder = lock
+        .as_deref()
+        .and_then(|t| t.split_whitespace().next())
+        .unwrap_or("?")
+        .to_string();
+    match (lock, checkpoint) {
+        (Some(text), _) if lock_holder_alive(&text) => {
+            format!("running, process {holder} ({progress})")
+        }
+        (Some(_), true) => format!(
+            "stopped at {progress}, stale lock of process {holder} (taken over by the next \
+             run); resumes from its last checkpoint"
+        ),
+        (Some(_), false) => {
+            format!("stopped at {progress}, stale lock of process {holder}, no checkpoint")
+        }
+        (None, true) => format!("stopped at {progress}; resumes from its last checkpoint"),
+        (None, false) => format!("not complete ({progress}), no checkpoint: starts again"),
+    }
+}
 
 fn report_command(args: &[String]) -> Result<(), Failure> {
     let mut out = None;
@@ -1257,6 +1381,19 @@ fn write_file(path: PathBuf, content: &str) -> Result<(), Failure> {
         .map_err(|e| Failure::Run(format!("cannot write {}: {e}", path.display())))
 }
 
+/// The run's `config.txt`: every parameter, as `Config::from_parameter_text` reads it back.
+fn config_text(config: &Config, opts: &RunOptions) -> String {
+    let mut text = format!(
+        "# magpile {} configuration (set {}); rerun with --param NAME=VALUE\n",
+        env!("CARGO_PKG_VERSION"),
+        opts.set
+    );
+    for (k, v) in config.parameters() {
+        let _ = writeln!(text, "{k} = {v}");
+    }
+    text
+}
+
 fn write_outputs(
     dir: &std::path::Path,
     opts: &RunOptions,
@@ -1264,16 +1401,9 @@ fn write_outputs(
     obs: &PileObserver,
     summary: &Summary,
 ) -> Result<(), Failure> {
-    // counts.csv, surface.csv and outflow.csv were written as the run went (series.rs).
-    let mut cfg = format!(
-        "# magpile {} configuration (set {}); rerun with --param NAME=VALUE\n",
-        env!("CARGO_PKG_VERSION"),
-        opts.set
-    );
-    for (k, v) in world.config().parameters() {
-        let _ = writeln!(cfg, "{k} = {v}");
-    }
-    write_file(dir.join("config.txt"), &cfg)?;
+    // counts.csv, surface.csv and outflow.csv were written as the run went (series.rs);
+    // config.txt at its start, and again here.
+    write_file(dir.join("config.txt"), &config_text(world.config(), opts))?;
     let mut av = String::from("start_step,end_step,size,duration_steps,duration_s\n");
     for a in obs.analysis().avalanches() {
         let _ = writeln!(
