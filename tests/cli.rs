@@ -440,30 +440,17 @@ fn status_tells_the_state_of_each_run() {
             .unwrap_or_else(|| panic!("no line for {name}:\n{text}"))
             .to_string()
     };
-    assert!(
-        line("done_run").contains("done (step 9000 of 9000 (100 %)"),
-        "{text}"
-    );
-    assert!(
-        line("running_run").contains(&format!("running, process {}", std::process::id())),
-        "{text}"
-    );
-    assert!(
-        line("running_run").contains("step 1500 of 9000 (17 %)"),
-        "{text}"
-    );
-    assert!(
-        line("stopped_run").contains("resumes from its last checkpoint"),
-        "{text}"
-    );
-    assert!(
-        line("stale_run").contains("stale lock of process 4294967294"),
-        "{text}"
-    );
-    assert!(
-        line("restart_run").contains("no checkpoint: starts again"),
-        "{text}"
-    );
+    let running = format!("running, process {}", std::process::id());
+    for (name, expected) in [
+        ("done_run", "done (step 9000 of 9000 (100 %)"),
+        ("running_run", running.as_str()),
+        ("running_run", "step 1500 of 9000 (17 %)"),
+        ("stopped_run", "resumes from its last checkpoint"),
+        ("stale_run", "stale lock of process 4294967294"),
+        ("restart_run", "no checkpoint: starts again"),
+    ] {
+        assert!(line(name).contains(expected), "{name}: {expected}\n{text}");
+    }
     // One run folder given directly; a folder without runs; a flag is refused.
     let out = magpile().arg("status").arg(&done).output().unwrap();
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1);
