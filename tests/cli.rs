@@ -304,14 +304,16 @@ fn run_writes_a_summary_and_its_data() {
     let mut tower = std::fs::read_to_string(dir.join("final.txt")).unwrap();
     tower.push_str("4e-3 16e-3 4e-4 0 99999\n");
     std::fs::write(sweep.join("tower_run/final.txt"), tower).unwrap();
-    let out = magpile()
-        .arg("report")
-        .arg(&sweep)
-        .arg("--out")
-        .arg(sweep.join("report"))
-        .output()
-        .unwrap();
-    assert_ok(&out);
+    let report_sweep = || {
+        magpile()
+            .arg("report")
+            .arg(&sweep)
+            .arg("--out")
+            .arg(sweep.join("report"))
+            .output()
+            .unwrap()
+    };
+    assert_ok(&report_sweep());
     let report = std::fs::read_to_string(sweep.join("report/report.md")).unwrap();
     let row = |name: &str| {
         report
@@ -380,13 +382,7 @@ fn run_writes_a_summary_and_its_data() {
         "particle_id,step\n12,40000\n13,4x000\n",
     )
     .unwrap();
-    let out = magpile()
-        .arg("report")
-        .arg(&sweep)
-        .arg("--out")
-        .arg(sweep.join("report"))
-        .output()
-        .unwrap();
+    let out = report_sweep();
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(

@@ -503,15 +503,19 @@ fn boot_id() -> Option<String> {
         .filter(|t| !t.is_empty())
 }
 
+/// The process id a lock's text (`PID` or `PID BOOT_ID`) names, if it is readable.
+fn lock_holder(text: &str) -> Option<u32> {
+    text.split_whitespace().next()?.parse().ok()
+}
+
 /// Whether the process named by a lock's text (`PID` or `PID BOOT_ID`) may still hold it:
 /// false when its boot is not this one or (with /proc) the process is gone; true when it
 /// cannot be told (no /proc, unreadable text).
 fn lock_holder_alive(text: &str) -> bool {
-    let mut words = text.split_whitespace();
-    let Some(pid) = words.next().and_then(|w| w.parse::<u32>().ok()) else {
+    let Some(pid) = lock_holder(text) else {
         return true;
     };
-    if let (Some(theirs), Some(ours)) = (words.next(), boot_id()) {
+    if let (Some(theirs), Some(ours)) = (text.split_whitespace().nth(1), boot_id()) {
         if theirs != ours {
             return false;
         }
@@ -541,10 +545,7 @@ impl RunLock {
                 }
                 Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                     let text = std::fs::read_to_string(&path).unwrap_or_default();
-                    let holder = text
-                        .split_whitespace()
-                        .next()
-                        .and_then(|w| w.parse::<u32>().ok());
+                    let holder = lock_holder(&text);
                     let alive = lock_holder_alive(&text);
                     if alive {
                         return Err(Failure::Busy(format!(
@@ -826,9 +827,8 @@ fn run_state(dir: &std::path::Path) -> String {
     let lock = std::fs::read_to_string(dir.join("lock")).ok();
     let holder = lock
         .as_deref()
-        .and_then(|t| t.split_whitespace().next())
-        .unwrap_or("?")
-        .to_string();
+        .and_then(lock_holder)
+        .map_or("?".to_string(), |p| p.to_string());
     match (lock, checkpoint) {
         (Some(text), _) if lock_holder_alive(&text) => {
             format!("running, process {holder} ({progress})")
