@@ -9,40 +9,22 @@
 //!
 //! Each pile is loaded from `benches/data/pile_f<f>.txt` into a world with
 //! `Config::paper(PaperSet::A, f)` (insertion every 3000 steps and removal on the right, as in
-//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff`; dipoles computed every step, or every k steps with `--refresh k`, the
+//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff` (`common/bench_piles.rs`); dipoles computed every step, or every k steps with `--refresh k`, the
 //! multiple-time-step mode) and run for `--steps` steps. Reported per pile: ns
 //! per particle-step (wall time of `World::step` over Σ grains × steps, best repeat; also the
 //! thread's CPU time, which on a shared machine leaves out the waits for a core), dipole
 //! pairs within the cutoff (mean of samples taken every 1000 steps, outside the timing) and
 //! pairs per second, and the process's peak resident memory (VmHWM, cumulative over the piles
 //! run so far). See `benches/README.md` for recorded results.
-use magpile::{Config, PaperSet, ParticleState, Removal, World};
+#[path = "common/bench_piles.rs"]
+mod bench_piles;
+
+use bench_piles::{data_path, load, pile_config as bench_config};
+use magpile::{Config, ParticleState, World};
 use std::fmt::Write as _;
-use std::path::PathBuf;
 use std::time::Instant;
 
 const FORCE_RATIOS: [f64; 3] = [0.0, 6.0, 25.0];
-
-/// The removal rule of the benchmark: the one the committed piles were grown with and the peer
-/// harness's LAMMPS emulates on the same piles (the sentence read word for word), so that the
-/// cost ratios compare the same simulation. The default rule differs only for grains above the
-/// corner's level; the cost of a step does not depend on it.
-const REMOVAL: Removal = Removal::BeyondCutoff;
-
-/// The paper's set (a) at `f`, with the benchmark's removal rule.
-fn bench_config(f: f64) -> Config {
-    Config {
-        removal: REMOVAL,
-        ..Config::paper(PaperSet::A, f)
-    }
-}
-
-fn data_path(f: f64) -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("benches")
-        .join("data")
-        .join(format!("pile_f{f}.txt"))
-}
 
 /// Grows a pile at force ratio `f` until it is steady, and writes it.
 ///
@@ -109,32 +91,6 @@ fn regenerate(f: f64, fast: u64, slow: u64) {
     std::fs::create_dir_all(path.parent().unwrap()).unwrap();
     std::fs::write(&path, out).unwrap();
     eprintln!("wrote {}", path.display());
-}
-
-fn load(f: f64) -> Vec<ParticleState> {
-    let path = data_path(f);
-    let text = std::fs::read_to_string(&path)
-        .unwrap_or_else(|e| panic!("{}: {e} (run with --regenerate)", path.display()));
-    text.lines()
-        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
-        .enumerate()
-        .map(|(i, l)| {
-            let v: Vec<f64> = l.split_whitespace().map(|t| t.parse().unwrap()).collect();
-            assert_eq!(v.len(), 7, "{}: bad line {l:?}", path.display());
-            ParticleState {
-                id: i as u64,
-                x: v[0],
-                y: v[1],
-                vx: v[2],
-                vy: v[3],
-                omega: v[4],
-                diameter: v[5],
-                fx: 0.0,
-                fy: 0.0,
-                frozen: v[6] != 0.0,
-            }
-        })
-        .collect()
 }
 
 /// Pairs of grains closer than the magnetic cutoff (brute force, outside the timing).

@@ -1,0 +1,199 @@
+//! How large is the error of a held magnetic force (issue #6, multiple-time-step mode)?
+//!
+//! ```text
+//! cargo run --release --example mts_force_error                       # f = 6 and 25, k = 2, 5, 10, 20
+//! cargo run --release --example mts_force_error -- --only 25 --k 2,3,5,10 --steps 30000
+//! ```
+//!
+//! With `magnetic_refresh_interval = k` the engine evaluates the magnetic forces every k steps
+//! and holds them in between (also refreshing them at once when a grain is added, removed or
+//! frozen). The error a held force makes is its difference from the force at the current
+//! positions, F(x(t)) − F(x(t_refresh)). This program measures that *local* error along the exact
+//! (k = 1) trajectory of a steady pile of `benches/data/` run with the paper's insertion: at
+//! every step it evaluates the dipole forces from the grains' positions (the paper's Eq. (1) by
+//! brute force over pairs within the cutoff, independent of the engine's kernels), keeps for each
+//! k the forces of that k's last refresh, following the engine's rule, and compares. The forces
+//! are measured in units of each grain's weight m·g. Reported per k, over the grain-steps of the
+//! grains that are not frozen: the root mean square of |ΔF|/(m g), the same over the grains that
+//! move (speed above 1 cm/s: grains at rest make no error), its 99.9th percentile and maximum,
+//! and the RMS of the magnetic force itself for scale.
+//!
+//! What it shows is how the error scales with k and f, so that a k validated by pile statistics
+//! at one f (k = 10 at f = 6, `docs/multiple_time_step.md`) can be translated to another f as
+//! "the k that makes no larger force error". That is a criterion, not a proof: the pile
+//! statistics are the test. Results: `docs/multiple_time_step.md`.
+#[path = "common/bench_piles.rs"]
+mod bench_piles;
+
+use magpile::interactions::dipole;
+use magpile::World;
+
+/// Speed (m/s) above which a grain counts as moving.
+const MOVING_SPEED: f64 = 0.01;
+
+/// Magnetic force on every grain (N) from the grains' positions, moments `s` (A·m²) and cutoff
+/// `cut` (m): the pair force of Eq. (1), summed over pairs closer than the cutoff. Grains are
+/// visited in order of x so that each one's partners are the next ones within `cut` in x.
+fn magnetic_forces(
+    x: &[f64],
+    y: &[f64],
+    s: &[f64],
+    cut: f64,
+    order: &mut Vec<usize>,
+) -> Vec<[f64; 2]> {
+    let n = x.len();
+    order.clear();
+    order.extend(0..n);
+    order.sort_by(|&a, &b| x[a].total_cmp(&x[b]));
+    let mut f = vec![[0.0; 2]; n];
+    for (a, &i) in order.iter().enumerate() {
+        for &j in &order[a + 1..] {
+            let dx = x[j] - x[i];
+            if dx >= cut {
+                break;
+            }
+            let dy = y[j] - y[i];
+            if dx * dx + dy * dy >= cut * cut {
+                continue;
+            }
+            let (fx, fy) = dipole::force_on_second(dx, dy, s[i], s[j]);
+            f[j][0] += fx;
+            f[j][1] += fy;
+            f[i][0] -= fx;
+            f[i][1] -= fy;
+        }
+    }
+    f
+}
+
+/// One k's held forces and error sums.
+struct Held {
+    k: u64,
+    forces: Vec<[f64; 2]>,
+    age: u64,
+    stale: bool,
+    /// Σ(|ΔF|/mg)² and count, over mobile grains and over moving grains.
+    sum2_mobile: f64,
+    count_mobile: u64,
+    sum2_moving: f64,
+    count_moving: u64,
+    /// |ΔF|/mg of every moving grain-step (for the percentile).
+    moving: Vec<f64>,
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let value = |name: &str| {
+        args.iter()
+            .position(|a| a == name)
+            .map(|i| args[i + 1].clone())
+    };
+    let steps: u64 = value("--steps").map_or(30_000, |v| v.parse().expect("--steps N"));
+    let ratios: Vec<f64> = value("--only").map_or(vec![6.0, 25.0], |v| {
+        v.split(',')
+            .map(|f| f.parse().expect("--only F,F"))
+            .collect()
+    });
+    let ks: Vec<u64> = value("--k").map_or(vec![2, 5, 10, 20], |v| {
+        v.split(',').map(|k| k.parse().expect("--k K,K")).collect()
+    });
+    println!(
+        "{steps} steps (exact mode) from each pile of benches/data, paper's insertion; forces in \
+         units of the grain's weight m g\n"
+    );
+    println!(
+        "| f | k | RMS \\|ΔF\\|/mg, mobile grains | RMS, moving grains | 99.9 % of moving | max | \
+         RMS \\|F_mag\\|/mg | moving share |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for &f in &ratios {
+        let cfg = bench_piles::pile_config(f);
+        let magnetization = dipole::magnetization_from_force_ratio(
+            cfg.force_ratio,
+            cfg.density,
+            cfg.force_ratio_gravity,
+            cfg.mean_diameter(),
+        );
+        let (cut, g) = (cfg.magnetic_cutoff(), cfg.gravity);
+        let mut w = World::from_snapshot(cfg.clone(), &bench_piles::load(f)).unwrap();
+        let mut held: Vec<Held> = ks
+            .iter()
+            .map(|&k| Held {
+                k,
+                forces: Vec::new(),
+                age: 0,
+                stale: true,
+                sum2_mobile: 0.0,
+                count_mobile: 0,
+                sum2_moving: 0.0,
+                count_moving: 0,
+                moving: Vec::new(),
+            })
+            .collect();
+        let (mut magnetic_sum2, mut grain_steps) = (0.0, 0u64);
+        let mut order = Vec::new();
+        for _ in 0..steps {
+            let (x, y, r) = (w.x(), w.y(), w.radii());
+            let (vx, vy) = w.velocities();
+            let s: Vec<f64> = r
+                .iter()
+                .map(|&ri| dipole::dipole_moment(magnetization, 2.0 * ri))
+                .collect();
+            let now = magnetic_forces(x, y, &s, cut, &mut order);
+            for h in &mut held {
+                // The engine's rule: refresh when k steps have passed or the grains changed.
+                if h.stale || h.age >= h.k {
+                    h.forces.clone_from(&now);
+                    h.age = 0;
+                    h.stale = false;
+                }
+                h.age += 1;
+            }
+            for i in 0..x.len() {
+                if w.is_frozen(i) {
+                    continue;
+                }
+                let weight = cfg.mass_of(2.0 * r[i]) * g;
+                magnetic_sum2 += (now[i][0].hypot(now[i][1]) / weight).powi(2);
+                grain_steps += 1;
+                let moving = vx[i].hypot(vy[i]) > MOVING_SPEED;
+                for h in &mut held {
+                    let e = (now[i][0] - h.forces[i][0]).hypot(now[i][1] - h.forces[i][1]) / weight;
+                    h.sum2_mobile += e * e;
+                    h.count_mobile += 1;
+                    if moving {
+                        h.sum2_moving += e * e;
+                        h.count_moving += 1;
+                        h.moving.push(e);
+                    }
+                }
+            }
+            let (count, frozen) = (w.particle_count(), w.frozen_count());
+            w.step(1).unwrap();
+            if w.particle_count() != count || w.frozen_count() != frozen {
+                for h in &mut held {
+                    h.stale = true;
+                }
+            }
+        }
+        for h in &mut held {
+            h.moving.sort_by(f64::total_cmp);
+            let quantile = |q: f64| {
+                h.moving
+                    .get(((h.moving.len() as f64 - 1.0) * q).round() as usize)
+                    .copied()
+                    .unwrap_or(0.0)
+            };
+            println!(
+                "| {f} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2} | {:.3} |",
+                h.k,
+                (h.sum2_mobile / h.count_mobile as f64).sqrt(),
+                (h.sum2_moving / h.count_moving.max(1) as f64).sqrt(),
+                quantile(0.999),
+                quantile(1.0),
+                (magnetic_sum2 / grain_steps as f64).sqrt(),
+                h.count_moving as f64 / h.count_mobile as f64,
+            );
+        }
+    }
+}
