@@ -363,10 +363,67 @@ fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64,
     }
 }
 
-/// The largest f at which the multiple-time-step mode (k = 10) was shown to keep a pile's
-/// angle, roughness and flow within their errors (`docs/multiple_time_step.md`: f = 6, four
-/// seeds per mode).
-const MTS_VALIDATED_UP_TO_F: f64 = 6.0;
+/// The multiple-time-step setting shown to keep a pile's angle, roughness and flow within their
+/// errors of the exact mode (`docs/multiple_time_step.md`: four seeds per mode): k = 10 at
+/// f = 6.
+const MTS_VALIDATED_K: f64 = 10.0;
+const MTS_VALIDATED_F: f64 = 6.0;
+
+/// The note on runs that hold their magnetic forces (k > 1) at an f above the validated one.
+/// A held force's error in units of the grain's weight is proportional to f and to the RMS age
+/// of the held force, √((k − 1)(2k − 1)/6) steps (`runs/mts_force_error/`: 4.1 times larger at
+/// f = 25 than at f = 6 for the same k; k = 2, 3, 4, 5, 10 in that ratio). Below k = 10 that age
+/// grows more slowly than k, so k·f ≤ 60 is enough for an error no larger than the validated
+/// setting's; above it, the error is larger by about k·f/60. Neither kind of run was itself
+/// compared with the exact mode.
+fn mts_note(runs: &[Run]) -> Option<String> {
+    let budget = MTS_VALIDATED_K * MTS_VALIDATED_F;
+    let (mut within, mut beyond) = (Vec::new(), Vec::new());
+    for r in runs {
+        let (f, k) = (r.num("f"), r.num("magnetic_refresh_interval"));
+        if !(f > MTS_VALIDATED_F && k > 1.0) {
+            continue;
+        }
+        if k * f <= budget {
+            within.push(format!("{} (k = {k})", r.name));
+        } else {
+            beyond.push(format!("{} (k = {k}, {:.1}×)", r.name, k * f / budget));
+        }
+    }
+    if within.is_empty() && beyond.is_empty() {
+        return None;
+    }
+    let mut note = format!(
+        "**Note:** the multiple-time-step mode (magnetic forces held for k steps) was validated \
+         against the exact one by pile statistics at f = {MTS_VALIDATED_F} with k = \
+         {MTS_VALIDATED_K} only (`docs/multiple_time_step.md`). A held force's error, in units of \
+         the grain's weight, is proportional to f and grows with k, more slowly than k below \
+         k = 10 (`runs/mts_force_error/`)."
+    );
+    if !within.is_empty() {
+        let _ = write!(
+            note,
+            " {} of {} runs hold them at f > {MTS_VALIDATED_F} with k·f ≤ {budget}, an error no \
+             larger than the validated one's, but were not compared with the exact mode \
+             themselves: {}.",
+            within.len(),
+            runs.len(),
+            within.join(", ")
+        );
+    }
+    if !beyond.is_empty() {
+        let _ = write!(
+            note,
+            " {} of {} runs hold them with k·f > {budget}, an error larger than the validated \
+             one's by about the factor given (at f = 25, k = 10, one paper-length run per mode \
+             differed by 2.0, 2.1 and 4.4 combined σ in angle, roughness and flow): {}.",
+            beyond.len(),
+            runs.len(),
+            beyond.join(", ")
+        );
+    }
+    Some(note)
+}
 
 /// Poisson deviance per degree of freedom above which a fitted form is said not to fit: for a
 /// true model the deviance of ~10 well-filled bins is distributed like χ² with 10 degrees of
@@ -670,22 +727,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     }
 
     // The multiple-time-step mode beyond the force ratio where it was validated.
-    let k_beyond: Vec<&str> = runs
-        .iter()
-        .filter(|r| r.num("f") > MTS_VALIDATED_UP_TO_F && r.num("magnetic_refresh_interval") > 1.0)
-        .map(|r| r.name.as_str())
-        .collect();
-    if !k_beyond.is_empty() {
-        let _ = writeln!(
-            md,
-            "\n**Note:** {} of {} runs computed the magnetic forces every k > 1 steps at f above \
-             {MTS_VALIDATED_UP_TO_F}, where that mode was validated against the exact one \
-             (`docs/multiple_time_step.md`); at f = 25 one paper-length run per mode differed by \
-             2.0, 2.1 and 4.4 combined σ in angle, roughness and flow: {}.",
-            k_beyond.len(),
-            runs.len(),
-            k_beyond.join(", ")
-        );
+    if let Some(note) = mts_note(&runs) {
+        let _ = writeln!(md, "\n{note}");
     }
 
     let unsteady: Vec<&str> = runs
@@ -1311,6 +1354,34 @@ mod tests {
         let (text, _) = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
         assert!(text.starts_with("below the smallest f run"), "{text}");
         assert_eq!(transition_by_slope(&[]).0, "n/a (no slope)");
+    }
+
+    #[test]
+    fn held_magnetic_forces_beyond_the_validated_setting_are_named_with_their_error_factor() {
+        let run = |f: &str, k: &str| {
+            Run::new(
+                format!("f{f}_k{k}"),
+                PathBuf::from("/nonexistent"),
+                [("f", f), ("magnetic_refresh_interval", k)]
+                    .iter()
+                    .map(|(a, b)| (a.to_string(), b.to_string()))
+                    .collect(),
+            )
+        };
+        // k = 10 at f <= 6 is the validated setting or below it; exact runs need no note.
+        assert_eq!(
+            mts_note(&[run("6", "10"), run("4", "10"), run("25", "1")]),
+            None
+        );
+        // k·f = 60 at f = 10, k = 6 (within); 25 × 2 = 50 (within); 25 × 10 = 250: 250/60 = 4.2.
+        let note = mts_note(&[run("10", "6"), run("25", "2"), run("25", "10")]).unwrap();
+        assert!(
+            note.contains("2 of 3 runs hold them at f > 6 with k·f ≤ 60")
+                && note.contains("f10_k6 (k = 6), f25_k2 (k = 2).")
+                && note.contains("1 of 3 runs hold them with k·f > 60")
+                && note.contains("f25_k10 (k = 10, 4.2×)"),
+            "{note}"
+        );
     }
 
     #[test]
