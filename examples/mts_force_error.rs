@@ -3,6 +3,7 @@
 //! ```text
 //! cargo run --release --example mts_force_error                       # f = 6 and 25, k = 2, 5, 10, 20
 //! cargo run --release --example mts_force_error -- --only 25 --k 2,3,5,10 --steps 30000
+//! cargo run --release --example mts_force_error -- --extrapolate   # a scheme the engine lacks
 //! ```
 //!
 //! With `magnetic_refresh_interval = k` the engine evaluates the magnetic forces every k steps
@@ -17,6 +18,11 @@
 //! grains that are not frozen: the root mean square of |ΔF|/(m g), the same over the grains that
 //! move (speed above 1 cm/s: grains at rest make no error), its 99.9th percentile and maximum,
 //! and the RMS of the magnetic force itself for scale.
+//!
+//! `--extrapolate` measures a scheme the engine does not have: between refreshes, the force
+//! extrapolated linearly from the last two refreshes, F₁ + (a/gap)·(F₁ − F₀) (pairwise
+//! opposite like the held force, so momentum would still be conserved), falling back to the
+//! held force after grains were added or removed.
 //!
 //! What it shows is how the error scales with k and f, so that a k validated by pile statistics
 //! at one f (k = 10 at f = 6, `docs/multiple_time_step.md`) can be translated to another f as
@@ -70,8 +76,13 @@ fn magnetic_forces(
 struct Held {
     k: u64,
     forces: Vec<[f64; 2]>,
+    /// The refresh before `forces`, `gap` steps earlier (for `--extrapolate`), when the grains'
+    /// indices have not changed since.
+    previous: Option<(Vec<[f64; 2]>, u64)>,
     age: u64,
     stale: bool,
+    /// The grains were added or removed since the last refresh (indices changed).
+    renumbered: bool,
     /// Σ(|ΔF|/mg)² and count, over mobile grains and over moving grains.
     sum2_mobile: f64,
     count_mobile: u64,
@@ -94,6 +105,7 @@ fn main() {
             .map(|f| f.parse().expect("--only F,F"))
             .collect()
     });
+    let extrapolate = args.iter().any(|a| a == "--extrapolate");
     let ks: Vec<u64> = value("--k").map_or(vec![2, 5, 10, 20], |v| {
         v.split(',').map(|k| k.parse().expect("--k K,K")).collect()
     });
@@ -121,8 +133,10 @@ fn main() {
             .map(|&k| Held {
                 k,
                 forces: Vec::new(),
+                previous: None,
                 age: 0,
                 stale: true,
+                renumbered: true,
                 sum2_mobile: 0.0,
                 count_mobile: 0,
                 sum2_moving: 0.0,
@@ -143,9 +157,11 @@ fn main() {
             for h in &mut held {
                 // The engine's rule: refresh when k steps have passed or the grains changed.
                 if h.stale || h.age >= h.k {
-                    h.forces.clone_from(&now);
+                    let previous = std::mem::replace(&mut h.forces, now.clone());
+                    h.previous = (!h.renumbered).then_some((previous, h.age));
                     h.age = 0;
                     h.stale = false;
+                    h.renumbered = false;
                 }
                 h.age += 1;
             }
@@ -158,7 +174,15 @@ fn main() {
                 grain_steps += 1;
                 let moving = vx[i].hypot(vy[i]) > MOVING_SPEED;
                 for h in &mut held {
-                    let e = (now[i][0] - h.forces[i][0]).hypot(now[i][1] - h.forces[i][1]) / weight;
+                    let mut used = h.forces[i];
+                    if let (true, Some((previous, gap))) = (extrapolate, &h.previous) {
+                        // F(t₁ + a) ≈ F₁ + (a/gap)·(F₁ − F₀), a the steps since the refresh.
+                        let a = (h.age - 1) as f64 / *gap as f64;
+                        for c in 0..2 {
+                            used[c] += a * (h.forces[i][c] - previous[i][c]);
+                        }
+                    }
+                    let e = (now[i][0] - used[0]).hypot(now[i][1] - used[1]) / weight;
                     h.sum2_mobile += e * e;
                     h.count_mobile += 1;
                     if moving {
@@ -173,6 +197,7 @@ fn main() {
             if w.particle_count() != count || w.frozen_count() != frozen {
                 for h in &mut held {
                     h.stale = true;
+                    h.renumbered |= w.particle_count() != count;
                 }
             }
         }
