@@ -546,6 +546,73 @@ pub fn average_avalanche_flow(
     })
 }
 
+/// What the ratio readings of the average avalanche flow count per avalanche.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FlowCount {
+    /// s − 1, the gaps between an avalanche's events: Σ(s − 1)/Στ, the rate at which grains
+    /// follow one another inside avalanches (events evenly spaced by 1/Φ give exactly Φ).
+    Gaps,
+    /// s, the grains: Σs/Στ, total outflow over total duration.
+    Grains,
+}
+
+/// The average avalanche flow read as a ratio of sums, Σcount/Στ over the avalanches of size
+/// ≥ 2 (size-1 avalanches have no duration), with [`FlowCount`] saying what is counted. The
+/// paper's "size / mean duration" does not say which reading it means; this and
+/// [`average_avalanche_flow`] (the inverse slope of ⟨τ⟩(s)) are the candidates.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FlowRatio {
+    /// Σcount/Στ (particles/s).
+    pub flow_per_s: f64,
+    /// Standard error of the ratio estimator, treating the avalanches as independent draws:
+    /// √(Σ(cᵢ − R·τᵢ)² / (n(n − 1))) / τ̄ (particles/s).
+    pub flow_std_error_per_s: f64,
+    /// Avalanches used (size ≥ 2).
+    pub avalanches_used: usize,
+}
+
+/// [`FlowRatio`] of `avalanches`.
+///
+/// # Errors
+/// [`StatsError::TooFewPoints`] for fewer than 2 avalanches of size ≥ 2;
+/// [`StatsError::Degenerate`] if their durations sum to zero.
+pub fn avalanche_flow_ratio(
+    avalanches: &[Avalanche],
+    count: FlowCount,
+) -> Result<FlowRatio, StatsError> {
+    let pairs: Vec<(f64, f64)> = avalanches
+        .iter()
+        .filter(|a| a.size >= 2)
+        .map(|a| {
+            let c = match count {
+                FlowCount::Gaps => a.size - 1,
+                FlowCount::Grains => a.size,
+            };
+            (c as f64, a.duration_s)
+        })
+        .collect();
+    let n = pairs.len();
+    if n < 2 {
+        return Err(StatsError::TooFewPoints { needed: 2, got: n });
+    }
+    let (sum_c, sum_t) = pairs
+        .iter()
+        .fold((0.0, 0.0), |(c, t), p| (c + p.0, t + p.1));
+    if sum_t.is_nan() || sum_t <= 0.0 {
+        return Err(StatsError::Degenerate(
+            "the avalanches' durations sum to zero",
+        ));
+    }
+    let ratio = sum_c / sum_t;
+    let residual2: f64 = pairs.iter().map(|p| (p.0 - ratio * p.1).powi(2)).sum();
+    let mean_t = sum_t / n as f64;
+    Ok(FlowRatio {
+        flow_per_s: ratio,
+        flow_std_error_per_s: (residual2 / (n as f64 * (n as f64 - 1.0))).sqrt() / mean_t,
+        avalanches_used: n,
+    })
+}
+
 // ---------------------------------------------------------------------------------------------
 // Stretched exponential fit
 // ---------------------------------------------------------------------------------------------
@@ -1381,6 +1448,47 @@ mod tests {
         );
         assert!(flow.intercept_s < -3.0 * flow.intercept_std_error_s);
         assert!(average_avalanche_flow(&av[..2], 2, u64::MAX).is_err());
+        // The ratio readings on the same avalanches: Σ(s − 1)/Στ is the event rate itself,
+        // within 3 of its standard errors; Σs/Στ is larger by Σs/Σ(s − 1) = 9145/8850 for five
+        // repetitions of the sizes 2..=60.
+        let gaps = avalanche_flow_ratio(&av, FlowCount::Gaps).unwrap();
+        assert_eq!(gaps.avalanches_used, 295);
+        assert!(
+            (gaps.flow_per_s - truth).abs() < 3.0 * gaps.flow_std_error_per_s,
+            "{gaps:?}"
+        );
+        assert!(gaps.flow_std_error_per_s < 0.02 * truth);
+        let grains = avalanche_flow_ratio(&av, FlowCount::Grains).unwrap();
+        assert!(
+            (grains.flow_per_s - truth * 9145.0 / 8850.0).abs() < 3.0 * grains.flow_std_error_per_s,
+            "{grains:?}"
+        );
+    }
+
+    #[test]
+    fn flow_ratios_by_hand() {
+        // Sizes 3 and 2 over 100 and 300 steps (0.5 and 1.5 ms), and a size-1 avalanche that
+        // is left out: Στ = 2 ms, so Σ(s − 1)/Στ = 3/2 ms = 1500 /s and Σs/Στ = 5/2 ms =
+        // 2500 /s. Standard error of the first: residuals 2 − 1500·0.5e-3 = 1.25 and
+        // 1 − 1500·1.5e-3 = −1.25, √(3.125/2)/1 ms = 1250 /s.
+        let av = [avalanche(3, 100), avalanche(1, 0), avalanche(2, 300)];
+        let gaps = avalanche_flow_ratio(&av, FlowCount::Gaps).unwrap();
+        assert!((gaps.flow_per_s - 1500.0).abs() < 1e-9, "{gaps:?}");
+        assert!(
+            (gaps.flow_std_error_per_s - 1250.0).abs() < 1e-9,
+            "{gaps:?}"
+        );
+        assert_eq!(gaps.avalanches_used, 2);
+        let grains = avalanche_flow_ratio(&av, FlowCount::Grains).unwrap();
+        assert!((grains.flow_per_s - 2500.0).abs() < 1e-9, "{grains:?}");
+        assert!(matches!(
+            avalanche_flow_ratio(&av[..2], FlowCount::Gaps),
+            Err(StatsError::TooFewPoints { needed: 2, got: 1 })
+        ));
+        assert!(matches!(
+            avalanche_flow_ratio(&[avalanche(2, 0), avalanche(3, 0)], FlowCount::Gaps),
+            Err(StatsError::Degenerate(_))
+        ));
     }
 
     #[test]
