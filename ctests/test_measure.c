@@ -163,7 +163,19 @@ int main(void) {
     OK(magpile_mean_duration_per_size(flow_av, 50, sd, 64, &nsd));
     CHECK(nsd == 50 && sd[0].size == 2 && sd[0].avalanches == 1);
     CHECK_CLOSE(sd[0].mean_duration_s, 1.0 / 182.0, 1e-15);
+    /* The ratio readings on the same avalanches: Σ(s − 1)/Στ = 182 exactly (every duration is
+       (s − 1)/182 s), with a standard error of rounding size; Σs/Στ = 182·Σs/Σ(s − 1) =
+       182·1325/1275 for the sizes 2..51. */
+    double ratio = 0, ratio_err = -1;
+    OK(magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, &ratio_err));
+    CHECK_CLOSE(ratio, 182.0, 1e-9 * 182.0);
+    CHECK(ratio_err >= 0 && ratio_err < 1e-9 * 182.0);
+    OK(magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GRAINS, &ratio, NULL));
+    CHECK_CLOSE(ratio, 182.0 * 1325.0 / 1275.0, 1e-9 * 182.0);
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, 2, &ratio, NULL));
+    FAILS_WITH(MAGPILE_NULL_POINTER, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, NULL, NULL));
     flow_av[3].end_step = 0; /* inconsistent input is refused, not used */
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, NULL));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_average_avalanche_flow(flow_av, 50, 2, &flow, NULL));
 
     /* --- a simulation measuring itself: a 20 D bottom at f = 0 --- */

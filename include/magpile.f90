@@ -25,6 +25,8 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_NO_DATA = 10
   integer(c_int32_t), parameter :: MAGPILE_ALPHA_GENERAL = 0
   integer(c_int32_t), parameter :: MAGPILE_ALPHA_REGULARIZED = 1
+  integer(c_int32_t), parameter :: MAGPILE_FLOW_GAPS = 0
+  integer(c_int32_t), parameter :: MAGPILE_FLOW_GRAINS = 1
 
   integer(c_int32_t), parameter :: MAGPILE_INSERTION_FIRED = 0
   integer(c_int32_t), parameter :: MAGPILE_INSERTION_GENTLE = 1
@@ -40,8 +42,8 @@ module magpile
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 2
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_PATCH = 0
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 200
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_PATCH = 1
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 201
 
   ! MAGPILE_WALL_LEFT = UINT64_MAX and MAGPILE_WALL_BOTTOM = UINT64_MAX - 1 read as -1 and -2.
   integer(c_int64_t), parameter :: MAGPILE_WALL_LEFT = -1_c_int64_t
@@ -481,6 +483,15 @@ module magpile
       integer(c_int64_t), value :: min_size
       real(c_double), intent(out) :: flow, flow_error
       integer(c_int32_t) :: magpile_average_avalanche_flow
+    end function
+    function magpile_avalanche_flow_ratio(avalanches, n, count, flow, flow_error) &
+        bind(c, name="magpile_avalanche_flow_ratio")
+      import :: c_int32_t, c_ptr, c_size_t, c_double
+      type(c_ptr), value :: avalanches
+      integer(c_size_t), value :: n
+      integer(c_int32_t), value :: count
+      real(c_double), intent(out) :: flow, flow_error
+      integer(c_int32_t) :: magpile_avalanche_flow_ratio
     end function
     function magpile_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
         bind(c, name="magpile_mean_duration_per_size")

@@ -99,6 +99,16 @@
 #define MAGPILE_ALPHA_REGULARIZED 1
 
 /**
+ * Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
+ */
+#define MAGPILE_FLOW_GAPS 0
+
+/**
+ * Flow reading Σs/Στ: the grains per unit duration.
+ */
+#define MAGPILE_FLOW_GRAINS 1
+
+/**
  * `b` of a contact with the left wall.
  */
 #define MAGPILE_WALL_LEFT UINT64_MAX
@@ -121,12 +131,12 @@
 /**
  * Patch version of this header.
  */
-#define MAGPILE_VERSION_PATCH 0
+#define MAGPILE_VERSION_PATCH 1
 
 /**
  * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
  */
-#define MAGPILE_VERSION_NUMBER 200
+#define MAGPILE_VERSION_NUMBER 201
 
 /**
  * An opaque simulation. One thread at a time per simulation; a simulation may move between
@@ -819,6 +829,22 @@ magpile_status magpile_average_avalanche_flow(const struct magpile_avalanche *av
                                               uint64_t min_size,
                                               double *flow,
                                               double *flow_error);
+
+/**
+ * The average avalanche flow read as a ratio of sums over the avalanches of size ≥ 2
+ * (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
+ * `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
+ * independent). The paper's "size / mean duration" can be read either way or as
+ * `magpile_average_avalanche_flow`'s inverse slope.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
+ */
+magpile_status magpile_avalanche_flow_ratio(const struct magpile_avalanche *avalanches,
+                                            size_t n,
+                                            int32_t count,
+                                            double *flow,
+                                            double *flow_error);
 
 /**
  * Mean duration per avalanche size. Buffer convention, one entry per size present.

@@ -8,9 +8,9 @@ use super::status::*;
 use crate::measure::alpha_shape::{AlphaMode, AlphaShape};
 use crate::measure::avalanches::{detect_avalanches, Avalanche, AvalancheOptions, OutflowEvent};
 use crate::measure::statistics::{
-    average_avalanche_flow, duration_distribution, fit_stretched_exponential_histogram,
-    mean_duration_per_size, rescale_distribution, size_distribution, Histogram, HistogramBin,
-    StretchedExponentialFit,
+    avalanche_flow_ratio, average_avalanche_flow, duration_distribution,
+    fit_stretched_exponential_histogram, mean_duration_per_size, rescale_distribution,
+    size_distribution, FlowCount, Histogram, HistogramBin, StretchedExponentialFit,
 };
 use crate::measure::surface::{measure_surface, PileGeometry, SurfaceInput, SurfaceOptions};
 use crate::measure::Disk;
@@ -20,6 +20,10 @@ use crate::observe::{ObserverOptions, PileObserver, Snapshot};
 pub const MAGPILE_ALPHA_GENERAL: i32 = 0;
 /// Alpha-shape mode REGULARIZED (only edges bounding interior faces).
 pub const MAGPILE_ALPHA_REGULARIZED: i32 = 1;
+/// Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
+pub const MAGPILE_FLOW_GAPS: i32 = 0;
+/// Flow reading Σs/Στ: the grains per unit duration.
+pub const MAGPILE_FLOW_GRAINS: i32 = 1;
 
 /// How a simulation measures itself once `magpile_sim_enable_analysis` is called.
 #[repr(C)]
@@ -630,6 +634,49 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
                 write_out(flow, "flow", f.flow_per_s)?;
                 if !flow_error.is_null() {
                     flow_error.write(f.flow_std_error_per_s);
+                }
+            }
+            Ok(())
+        },
+        || {},
+    )
+}
+
+/// The average avalanche flow read as a ratio of sums over the avalanches of size ≥ 2
+/// (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
+/// `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
+/// independent). The paper's "size / mean duration" can be read either way or as
+/// `magpile_average_avalanche_flow`'s inverse slope.
+///
+/// # Safety
+/// `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
+    avalanches: *const magpile_avalanche,
+    n: usize,
+    count: i32,
+    flow: *mut f64,
+    flow_error: *mut f64,
+) -> magpile_status {
+    guard(
+        || {
+            let count = match count {
+                MAGPILE_FLOW_GAPS => FlowCount::Gaps,
+                MAGPILE_FLOW_GRAINS => FlowCount::Grains,
+                v => {
+                    return Err(FfiError::Invalid(format!(
+                        "count must be MAGPILE_FLOW_GAPS or MAGPILE_FLOW_GRAINS (0/1), got {v}"
+                    )))
+                }
+            };
+            // SAFETY: forwarded contract.
+            let av = unsafe { read_avalanches(avalanches, n)? };
+            let q = avalanche_flow_ratio(&av, count).map_err(no_data)?;
+            // SAFETY: forwarded contract.
+            unsafe {
+                write_out(flow, "flow", q.flow_per_s)?;
+                if !flow_error.is_null() {
+                    flow_error.write(q.flow_std_error_per_s);
                 }
             }
             Ok(())

@@ -41,9 +41,9 @@ pub const MAGPILE_VERSION_MAJOR: u32 = 0;
 /// Minor version of this header.
 pub const MAGPILE_VERSION_MINOR: u32 = 2;
 /// Patch version of this header.
-pub const MAGPILE_VERSION_PATCH: u32 = 0;
+pub const MAGPILE_VERSION_PATCH: u32 = 1;
 /// `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
-pub const MAGPILE_VERSION_NUMBER: u32 = 200;
+pub const MAGPILE_VERSION_NUMBER: u32 = 201;
 
 /// Errors of the FFI layer: the engine's plus the ABI's own.
 pub(crate) enum FfiError {
