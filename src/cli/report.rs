@@ -9,8 +9,8 @@ use magpile::interactions::walls;
 use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S};
 use magpile::measure::snapshot;
 use magpile::measure::statistics::{
-    collapse_durations, collapse_sizes, duration_distribution, fit_stretched_exponential_histogram,
-    mean_duration_per_size, size_distribution,
+    avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
+    fit_stretched_exponential_histogram, mean_duration_per_size, size_distribution, FlowCount,
 };
 use magpile::{Config, PaperSet};
 
@@ -526,6 +526,11 @@ fn write(path: PathBuf, text: &str) -> Result<(), String> {
 /// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`;
 /// the error is the larger of the combined within-run errors and the seeds' sd/√n.
 fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
+    by_f_with(runs, |r| (r.num(key), r.num(err)))
+}
+
+/// [`by_f`] for a per-run (value, error) that `value` computes.
+fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64, f64)> {
     let mut groups: BTreeMap<i64, Vec<&Run>> = BTreeMap::new();
     for r in runs {
         groups
@@ -538,7 +543,7 @@ fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
         .filter_map(|(f, rs)| {
             let vals: Vec<(f64, f64)> = rs
                 .iter()
-                .map(|r| (r.num(key), r.num(err)))
+                .map(|r| value(r))
                 .filter(|v| v.0.is_finite())
                 .collect();
             if vals.is_empty() {
@@ -907,20 +912,37 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 verdict(slope, se, 0.12, rough.len())
             );
         }
-        let granular: Vec<(f64, f64, f64)> = flow.iter().copied().filter(|p| p.0 < 7.0).collect();
-        if let Some((q0, slope, se, qe)) = weighted_line(&granular) {
-            let _ = writeln!(
-                md,
-                "| avalanche flow at f = 0, set ({set}) (1/s) | ≈ 182 | {} | {} |",
-                pm(q0, qe, 0),
-                verdict(q0, qe, 182.0, granular.len())
-            );
-            let _ = writeln!(
-                md,
-                "| avalanche flow slope for f < 7, set ({set}) (1/s per unit f) | ≈ 74 | {} | {} |",
-                pm(slope, se, 1),
-                verdict(slope, se, 74.0, granular.len())
-            );
+        // The three readings of the flow (see the avalanche section): (A) from the summaries,
+        // (B) and (C) from each run's steady avalanches.
+        let mut ratio_flows = Vec::new();
+        for (label, count) in [("B", FlowCount::Gaps), ("C", FlowCount::Grains)] {
+            let mut per_run: BTreeMap<String, (f64, f64)> = BTreeMap::new();
+            for r in &rs {
+                let q = avalanche_flow_ratio(&r.steady_avalanches()?, count)
+                    .map_or((f64::NAN, f64::NAN), |q| {
+                        (q.flow_per_s, q.flow_std_error_per_s)
+                    });
+                per_run.insert(r.name.clone(), q);
+            }
+            ratio_flows.push((label, by_f_with(&rs, |r| per_run[&r.name])));
+        }
+        for (reading, points) in std::iter::once(("A", flow.clone())).chain(ratio_flows) {
+            let granular: Vec<(f64, f64, f64)> =
+                points.iter().copied().filter(|p| p.0 < 7.0).collect();
+            if let Some((q0, slope, se, qe)) = weighted_line(&granular) {
+                let _ = writeln!(
+                    md,
+                    "| avalanche flow at f = 0, set ({set}), reading ({reading}) (1/s) | ≈ 182 | {} | {} |",
+                    pm(q0, qe, 0),
+                    verdict(q0, qe, 182.0, granular.len())
+                );
+                let _ = writeln!(
+                    md,
+                    "| avalanche flow slope for f < 7, set ({set}), reading ({reading}) (1/s per unit f) | ≈ 74 | {} | {} |",
+                    pm(slope, se, 1),
+                    verdict(slope, se, 74.0, granular.len())
+                );
+            }
         }
     }
     if let (Some(a), Some(c)) = (angle_at_0.get("a"), angle_at_0.get("c")) {
@@ -1207,29 +1229,29 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "\n### Average avalanche flow: three readings of \"size / mean duration\"\n"
     );
-    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2. The paper gives ≈ 182 particles/s at f = 0 without saying which.\n");
+    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2; the errors of (B) and (C) are those of a ratio of sums over independent avalanches, pooled over the runs of each f. The paper gives ≈ 182 particles/s at f = 0 without saying which; the comparison table above fits all three.\n");
     let _ = writeln!(
         md,
         "| f | (A) fit (1/s) | (B) Σ(s−1)/Στ (1/s) | (C) Σs/Στ (1/s) |"
     );
     let _ = writeln!(md, "|---|---|---|---|");
     for (fk, av) in &by_force {
-        let big: Vec<&Avalanche> = av.iter().filter(|a| a.size >= 2).collect();
-        let tau: f64 = big.iter().map(|a| a.duration_s).sum();
-        let gaps: f64 = big.iter().map(|a| (a.size - 1) as f64).sum();
-        let grains: f64 = big.iter().map(|a| a.size as f64).sum();
-        let fit = magpile::measure::statistics::average_avalanche_flow(av, 2, u64::MAX).ok();
+        let fit = magpile::measure::statistics::average_avalanche_flow(av, 2, u64::MAX)
+            .ok()
+            .map(|f| (f.flow_per_s, f.flow_std_error_per_s));
+        let ratio = |count| {
+            avalanche_flow_ratio(av, count)
+                .ok()
+                .map(|q| (q.flow_per_s, q.flow_std_error_per_s))
+        };
+        let cell = |v: Option<(f64, f64)>| v.map_or("n/a".into(), |(v, e)| pm(v, e, 1));
         let _ = writeln!(
             md,
-            "| {} | {} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {} |",
             *fk as f64 / 1000.0,
-            fit.map_or("n/a".into(), |f| pm(
-                f.flow_per_s,
-                f.flow_std_error_per_s,
-                1
-            )),
-            gaps / tau,
-            grains / tau
+            cell(fit),
+            cell(ratio(FlowCount::Gaps)),
+            cell(ratio(FlowCount::Grains))
         );
     }
     let _ = writeln!(
