@@ -529,7 +529,14 @@ def lammps_pile(exe, work):
     if pile_set not in ("a", "b"):
         raise RuntimeError("PEERS_PILE_SET must be a or b")
     force_ratio = float(os.environ.get("PEERS_PILE_F", "0"))
-    suffix = ("-gs" if gamma_static else "") + (f"-f{force_ratio:g}" if force_ratio > 0 else "")
+    # PEERS_PILE_REMOVAL_EVERY=N (< 3000): grains removed every N steps instead of at each
+    # insertion, each removal an outflow event (file suffix "-rm<N>", and an _outflow file for
+    # the avalanche statistics)
+    removal_every = int(os.environ.get("PEERS_PILE_REMOVAL_EVERY", "3000"))
+    if not 1 <= removal_every <= 3000:
+        raise RuntimeError("PEERS_PILE_REMOVAL_EVERY must be 1 to 3000 (steps)")
+    suffix = (("-gs" if gamma_static else "") + (f"-f{force_ratio:g}" if force_ratio > 0 else "")
+              + (f"-rm{removal_every}" if removal_every < 3000 else ""))
 
     version = lammps_version(exe)
     py = "/usr/bin/python3"  # Debian's python3-lammps lives there
@@ -552,7 +559,7 @@ def lammps_pile(exe, work):
               "d_mean": M.D_MEAN, "bottom_length": 51.25 * M.D_MEAN, "cutoff": 6.25 * M.D_MEAN,
               "impact_speed": 0.5, "interval": 3000, "insertions": PILE_INSERTIONS,
               "mode": "fired" if pile_set == "a" else "gentle", "rest_speed": 0.05,
-              "seed": PILE_SEED, "f": force_ratio,
+              "seed": PILE_SEED, "f": force_ratio, "removal_every": removal_every,
               "out": os.path.join(work, "pile"), "log": os.path.join(work, "log.lammps")}
     pfile = os.path.join(work, "pile.json")
     with open(pfile, "w") as f:
@@ -581,6 +588,12 @@ def lammps_pile(exe, work):
                     ["step", "grains_in_system", "frozen", "outflow_total"], series, notes=notes)
     write_reference(f"pile_{pile_set}_lammps{suffix}{DRAW_SUFFIX}_final.txt", "lammps", version, commands, shown,
                     ["x", "y", "r"], final, notes=["final snapshot, one grain a line"])
+    if removal_every < 3000:
+        outflow = [[int(t) for t in l.split()] for l in open(params["out"] + "_outflow.txt")]
+        write_reference(f"pile_{pile_set}_lammps{suffix}{DRAW_SUFFIX}_outflow.txt", "lammps", version,
+                        commands, shown, ["step", "grains_removed"], outflow,
+                        notes=[f"removal checked every {removal_every} steps; one line per check "
+                               "that removed grains (outflow events for the avalanche statistics)"])
 
 
 

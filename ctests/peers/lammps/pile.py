@@ -26,7 +26,12 @@ paper's geometry needs beyond stock LAMMPS is done here:
   the fixed schedule.
 * removal: grains out of the box (right of L, or under the bottom) farther than the cutoff
   6.25 D from (L, 0) are deleted at each insertion (magpile: every step; such a grain has
-  fallen past the edge and touches nothing).
+  fallen past the edge and touches nothing), or every "removal_every" steps if the parameters
+  give it (fewer than "interval": the run between insertions is cut into pieces, each starting
+  with LAMMPS's setup only after a deletion, see run()). Each deletion is recorded as (step, grains deleted) in <out>_outflow.txt,
+  the outflow events for the avalanche statistics: with removal_every = 100 their times are
+  those of the events within 100 steps (0.5 ms), against the 3000-step (15 ms) gap of the
+  paper's avalanche definition.
 * dipoles (f > 0, "f" in the parameters): atom_style hybrid sphere dipole, pair_style
   hybrid/overlay granular lj/cut/dipole/cut with the LJ branch cut off at 1 um (never
   evaluated) and the dipoles at the cutoff 6.25 D; moments vertical and fixed (nve/sphere
@@ -44,8 +49,8 @@ paper's geometry needs beyond stock LAMMPS is done here:
   the half kick of a run's first step uses setup forces with the dipole torque still in: run()
   computes that torque before each run and post_force takes its half kick back out of omega.
 
-Writes <out>_series.txt (step, grains in system, frozen, outflow total) at every insertion and
-<out>_final.txt (x y r) at the end.
+Writes <out>_series.txt (step, grains in system, frozen, outflow total) at every insertion,
+<out>_outflow.txt (step, grains deleted) at every deletion and <out>_final.txt (x y r) at the end.
 """
 
 import json
@@ -233,7 +238,12 @@ rnd = random.Random(P["seed"])
 clear = D_MEAN
 vy_fire = -math.sqrt(P["impact_speed"] ** 2 - 2 * P["g"] * clear)
 outflow = 0
+outflow_events = []
 series = []
+ATOMS_CHANGED = True  # grains added or deleted since the last run (see run())
+REMOVAL_EVERY = int(P.get("removal_every", P["interval"]))
+if not 1 <= REMOVAL_EVERY <= P["interval"]:
+    raise SystemExit("removal_every must be 1 to interval (%d), got %d" % (P["interval"], REMOVAL_EVERY))
 
 
 def state():
@@ -245,11 +255,12 @@ def state():
             np.array(get("id")[:n]))
 
 
-def remove_far():
-    global outflow
+def remove_far(step):
+    """Deletes the grains that have left (see the removal above) at `step`."""
+    global outflow, ATOMS_CHANGED
     n, x, r, t, ids = state()
     if n == 0:
-        return
+        return False
     out = (x[:, 0] > L_BOTTOM) | (x[:, 1] < 0.0)
     far = out & (np.hypot(x[:, 0] - L_BOTTOM, x[:, 1]) > RC)
     gone = ids[far]
@@ -258,6 +269,8 @@ def remove_far():
         lmp.command("delete_atoms group gone compress no")
         lmp.command("group gone delete")
         outflow += len(gone)
+        outflow_events.append((step, len(gone)))
+        ATOMS_CHANGED = True
 
 
 def draw():
@@ -282,6 +295,7 @@ def resting(j, x, r, t, v):
 
 def try_insert(d, xn):
     """Inserts the drawn grain if it may enter now; returns whether it did."""
+    global ATOMS_CHANGED
     rad = 0.5 * d
     n, x, r, t, ids = state()
     support, supporter = rad, None
@@ -303,6 +317,7 @@ def try_insert(d, xn):
         yn, vy = support, 0.0
     else:
         yn, vy = support + clear, vy_fire
+    ATOMS_CHANGED = True
     lmp.command(f"create_atoms 1 single {xn!r} {yn!r} 0.0")
     new = int(max(state()[4]))
     mass = P["rho"] * math.pi * d ** 3 / 6
@@ -314,20 +329,29 @@ def try_insert(d, xn):
     return True
 
 
-def run(args):
-    """lmp.command("run " + args), with the dipole torque of the setup forces noted for
-    post_force to take back (see post_force)."""
-    if DIPOLES:
+def run(steps):
+    """Runs `steps` steps ("post no"). After a grain was added or deleted (ATOMS_CHANGED), and
+    before the first run, LAMMPS's setup first rebuilds the neighbor lists and recomputes the
+    forces, and the dipole torque of those forces is noted for post_force to take back (see
+    post_force). Otherwise the run continues the last ("pre no": LAMMPS's run page, the old
+    neighbor list and forces stay valid when nothing changed), with the forces of the last
+    step, from which post_force already took the torque. (Before 2026-12-17 the 10-step waits of
+    the gentle insertion always ran "pre no", also right after a deletion, whose neighbor list
+    LAMMPS then did not rebuild.)"""
+    global ATOMS_CHANGED
+    setup = ATOMS_CHANGED
+    ATOMS_CHANGED = False
+    if DIPOLES and setup:
         n, x, r, t, ids = state()
         if n:
             mu = moments(lmp.numpy.extract_atom, n)
             PAIRS.pending = (PAIRS.torque(np.array(x[:, :2]), ids, mu), ids)
-    lmp.command("run " + args)
+    lmp.command(f"run {steps} {'' if setup else 'pre no '}post no")
 
 
 postponed = 0
 step = 0
-run("1 post no")  # magpile inserts its first grain at the end of step 1
+run(1)  # magpile inserts its first grain at the end of step 1
 step = 1
 for k in range(P["insertions"]):
     due = 1 + k * P["interval"]
@@ -335,14 +359,18 @@ for k in range(P["insertions"]):
     waited = False
     while not try_insert(d, xn):
         waited = True
-        run("10 pre no post no")
+        run(10)
         step += 10
     postponed += waited
-    nxt = 1 + (k + 1) * P["interval"]
+    # to the next insertion (at least one step), in pieces of REMOVAL_EVERY steps: with the
+    # default (the interval) one piece, as before removal_every existed
+    target = max(1 + (k + 1) * P["interval"], step + 1)
     PAIRS.check = DIPOLES  # the next force evaluation records the residual torque
-    run(f"{max(nxt - step, 1)} post no")
-    step = max(nxt, step + 1)
-    remove_far()
+    while step < target:
+        piece = min(REMOVAL_EVERY, target - step)
+        run(piece)
+        step += piece
+        remove_far(step)
     n, x, r, t, ids = state()
     series.append((step, n, int(np.sum(t == 2)), outflow))
 print("postponed insertions:", postponed)
@@ -358,6 +386,9 @@ if DIPOLES:
 with open(P["out"] + "_series.txt", "w") as f:
     for row in series:
         f.write("%d %d %d %d\n" % row)
+with open(P["out"] + "_outflow.txt", "w") as f:
+    for row in outflow_events:
+        f.write("%d %d\n" % row)
 n, x, r, t, ids = state()
 with open(P["out"] + "_final.txt", "w") as f:
     for i in range(n):
