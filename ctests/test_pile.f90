@@ -18,8 +18,8 @@ program test_pile
   integer(c_int32_t) :: status
   real(c_double), allocatable :: pos(:, :), d(:)
   integer(c_int64_t) :: n, left, id
-  real(c_double) :: length, dist, worst, moment, u_check
-  integer :: i, j, failures
+  real(c_double) :: length, dist, worst, moment, u_check, flow, flow_err, gaps, tau
+  integer :: i, j, failures, big
 
   failures = 0
   call check(magpile_library_version_number() == MAGPILE_VERSION_NUMBER, "header and library versions agree")
@@ -58,6 +58,31 @@ program test_pile
   call check(sum(avalanches(1:nav)%size) <= left, "avalanches hold at most the grains that left")
   call check(nav > 0, "grains left in avalanches")
   print '(a, i0, a, i0)', "samples ", summary%samples, ", avalanches ", nav
+  ! The flow read as sum(s - 1)/sum(tau) over the avalanches of two grains or more, summed here
+  ! in the same order as the library does: equal to rounding (1e-12 relative).
+  gaps = 0.0_c_double
+  tau = 0.0_c_double
+  big = 0
+  do i = 1, int(nav)
+    if (avalanches(i)%size >= 2) then
+      gaps = gaps + real(avalanches(i)%size - 1, c_double)
+      tau = tau + avalanches(i)%duration_s
+      big = big + 1
+    end if
+  end do
+  status = magpile_avalanche_flow_ratio(c_loc(avalanches), nav, MAGPILE_FLOW_GAPS, flow, flow_err)
+  if (big >= 2 .and. tau > 0.0_c_double) then
+    call check(status == MAGPILE_OK, "flow ratio computed")
+    call check(abs(flow - gaps / tau) <= 1.0e-12_c_double * gaps / tau, "flow ratio = sum(s - 1)/sum(tau)")
+    call check(flow_err >= 0.0_c_double, "flow ratio error")
+    print '(a, f8.1, a, f6.1, a, i0, a)', "flow sum(s-1)/sum(tau) ", flow, " +- ", flow_err, &
+         " /s over ", big, " avalanches"
+  else
+    call check(status == MAGPILE_NO_DATA, "too few avalanches for a flow: no data")
+  end if
+  call check(magpile_avalanche_flow_ratio(c_loc(avalanches), nav, 7_c_int32_t, flow, flow_err) &
+       == MAGPILE_INVALID_ARGUMENT, "bad flow reading refused")
+
   ! Too small a buffer: the needed length comes back, nothing else is written.
   if (nav > 1) then
     cap = 1
