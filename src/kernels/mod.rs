@@ -351,12 +351,17 @@ mod tests {
             );
             (fx, fy)
         };
+        // The bits themselves (f64's == would take −0 for +0).
+        let bits = |(fx, fy): (Vec<f64>, Vec<f64>)| {
+            let b = |v: Vec<f64>| v.iter().map(|f| f.to_bits()).collect::<Vec<u64>>();
+            (b(fx), b(fy))
+        };
         let scalar = run(Simd::Scalar);
-        assert_eq!(run(Simd::detect()), scalar);
+        assert_eq!(bits(run(Simd::detect())), bits(scalar.clone()));
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
         {
-            assert_eq!(run(Simd::Avx2), scalar);
+            assert_eq!(bits(run(Simd::Avx2)), bits(scalar.clone()));
         }
         // Every pair within the cutoff, summed pair by pair (brute force over all pairs):
         // equal to rounding, so the layout misses no pair and counts none twice.

@@ -86,7 +86,10 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
     super::subtract_own_sums(s, n);
 }
 
-/// The pass with AVX2: one group of 8 lanes in two 256-bit registers (lanes 0–3, 4–7).
+/// The pass with AVX2: one group of 8 lanes as two halves of 4 (lanes 0–3, 4–7), each in
+/// 256-bit registers and done to its stores before the next, so that one half's values fit
+/// the 16 registers; the second half is skipped when the group uses 4 lanes or fewer (its
+/// lanes would add +0 to forces that start at +0 and are never −0, so the bits are the same).
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA; every group of `layout` must lie within the scratch
@@ -103,12 +106,23 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
         _mm256_set1_pd(-5.0),
         _mm256_set1_pd(2.0),
     );
-    let ones_f32 = _mm256_set1_ps(1.0);
+    let ones_f32 = _mm_set1_ps(1.0);
     let cut2v = _mm256_set1_pd(cut2);
-    let lane_index = [
-        _mm256_setr_pd(0.0, 1.0, 2.0, 3.0),
-        _mm256_setr_pd(4.0, 5.0, 6.0, 7.0),
-    ];
+    // USED[l]: all bits set in the lanes below l (l = 0..=8 used lanes of a group), as 8 i64.
+    const fn used_lanes() -> [[i64; 8]; 9] {
+        let mut t = [[0i64; 8]; 9];
+        let mut l = 0;
+        while l <= 8 {
+            let mut i = 0;
+            while i < l {
+                t[l][i] = -1;
+                i += 1;
+            }
+            l += 1;
+        }
+        t
+    }
+    static USED: [[i64; 8]; 9] = used_lanes();
     for k in 0..n {
         let (xk, yk, qk) = (
             _mm256_set1_pd(*xs.add(k)),
@@ -119,48 +133,35 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
         let groups = layout.group_start()[k] as usize..layout.group_start()[k + 1] as usize;
         for g in &layout.groups()[groups] {
             let c = g.start as usize;
-            let lanes = _mm256_set1_pd(g.lanes as f64);
-            let mut dx = [_mm256_setzero_pd(); 2];
-            let mut dy = [_mm256_setzero_pd(); 2];
-            let mut dy2 = [_mm256_setzero_pd(); 2];
-            let mut r2 = [_mm256_setzero_pd(); 2];
-            let mut keep = [_mm256_setzero_pd(); 2];
-            for h in 0..2 {
+            let used = USED[g.lanes as usize].as_ptr();
+            for h in 0..(1 + (g.lanes > 4) as usize) {
                 let o = c + 4 * h;
-                dx[h] = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
-                dy[h] = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
-                dy2[h] = _mm256_mul_pd(dy[h], dy[h]);
-                r2[h] = _mm256_fmadd_pd(dx[h], dx[h], dy2[h]);
-                keep[h] = _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(r2[h], cut2v),
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(lane_index[h], lanes),
+                let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
+                let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
+                let dy2 = _mm256_mul_pd(dy, dy);
+                let r2 = _mm256_fmadd_pd(dx, dx, dy2);
+                let keep = _mm256_and_pd(
+                    _mm256_cmp_pd::<_CMP_LT_OQ>(r2, cut2v),
+                    _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i)),
                 );
-            }
-            // inv_sqrt's single-precision guess for all 8 lanes in one register.
-            let r2_f32 = _mm256_set_m128(_mm256_cvtpd_ps(r2[1]), _mm256_cvtpd_ps(r2[0]));
-            let guess = _mm256_div_ps(ones_f32, _mm256_sqrt_ps(r2_f32));
-            let y0 = [
-                _mm256_cvtps_pd(_mm256_castps256_ps128(guess)),
-                _mm256_cvtps_pd(_mm256_extractf128_ps::<1>(guess)),
-            ];
-            for h in 0..2 {
-                let o = c + 4 * h;
-                let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2[h], y0[h]), y0[h], one);
+                // inv_sqrt's single-precision guess, lane by lane as for all 8 at once.
+                let y0 = _mm256_cvtps_pd(_mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2))));
+                let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
                 let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
-                let inv_r = _mm256_mul_pd(y0[h], p);
+                let inv_r = _mm256_mul_pd(y0, p);
                 let inv_r2 = _mm256_mul_pd(inv_r, inv_r);
                 let qq = _mm256_mul_pd(qk, _mm256_loadu_pd(qs.add(o)));
                 let pre = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(qq, inv_r2), inv_r2), inv_r);
-                let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2[h], inv_r2), one);
+                let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2, inv_r2), one);
                 // Masked lanes: +0 (all bits clear), as the portable pass's 0.0.
-                let a = _mm256_and_pd(_mm256_mul_pd(pre, radial), keep[h]);
-                let cy = _mm256_and_pd(_mm256_fmadd_pd(two, pre, a), keep[h]);
-                let fx = _mm256_fmadd_pd(a, dx[h], _mm256_loadu_pd(fxs.add(o)));
+                let a = _mm256_and_pd(_mm256_mul_pd(pre, radial), keep);
+                let cy = _mm256_and_pd(_mm256_fmadd_pd(two, pre, a), keep);
+                let fx = _mm256_fmadd_pd(a, dx, _mm256_loadu_pd(fxs.add(o)));
                 _mm256_storeu_pd(fxs.add(o), fx);
-                let fy = _mm256_fmadd_pd(cy, dy[h], _mm256_loadu_pd(fys.add(o)));
+                let fy = _mm256_fmadd_pd(cy, dy, _mm256_loadu_pd(fys.add(o)));
                 _mm256_storeu_pd(fys.add(o), fy);
-                sums[h] = _mm256_fmadd_pd(a, dx[h], sums[h]);
-                sums[2 + h] = _mm256_fmadd_pd(cy, dy[h], sums[2 + h]);
+                sums[h] = _mm256_fmadd_pd(a, dx, sums[h]);
+                sums[2 + h] = _mm256_fmadd_pd(cy, dy, sums[2 + h]);
             }
         }
         let own = s.own.as_mut_ptr().add(k) as *mut f64;
