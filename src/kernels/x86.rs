@@ -88,8 +88,9 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
 
 /// The pass with AVX2: one group of 8 lanes as two halves of 4 (lanes 0–3, 4–7), each in
 /// 256-bit registers and done to its stores before the next, so that one half's values fit
-/// the 16 registers; the second half is skipped when the group uses 4 lanes or fewer (its
-/// lanes would add +0 to forces that start at +0 and are never −0, so the bits are the same).
+/// the 16 registers. A half is skipped when the group uses 4 lanes or fewer, or when none of
+/// its partners is within the cutoff: its lanes would add +0 to forces that start at +0 and are
+/// never −0, so the bits are the same.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA; every group of `layout` must lie within the scratch
@@ -144,6 +145,10 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
                     _mm256_cmp_pd::<_CMP_LT_OQ>(r2, cut2v),
                     _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i)),
                 );
+                // No partner of this half within the cutoff: it would add +0 everywhere.
+                if _mm256_movemask_pd(keep) == 0 {
+                    continue;
+                }
                 // inv_sqrt's single-precision guess, lane by lane as for all 8 at once.
                 let y0 = _mm256_cvtps_pd(_mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2))));
                 let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
