@@ -174,6 +174,9 @@ int main(void) {
     CHECK_CLOSE(ratio, 182.0 * 1325.0 / 1275.0, 1e-9 * 182.0);
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, 2, &ratio, NULL));
     FAILS_WITH(MAGPILE_NULL_POINTER, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, NULL, NULL));
+    ratio = -1;
+    FAILS_WITH(MAGPILE_NO_DATA, magpile_avalanche_flow_ratio(flow_av, 1, MAGPILE_FLOW_GAPS, &ratio, NULL));
+    CHECK(ratio == -1); /* nothing written */
     flow_av[3].end_step = 0; /* inconsistent input is refused, not used */
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, NULL));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_average_avalanche_flow(flow_av, 50, 2, &flow, NULL));

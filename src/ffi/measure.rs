@@ -646,7 +646,10 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
 /// (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
 /// `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
 /// independent). The paper's "size / mean duration" can be read either way or as
-/// `magpile_average_avalanche_flow`'s inverse slope.
+/// `magpile_average_avalanche_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
+/// another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
+/// `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
+/// nothing is written then.
 ///
 /// # Safety
 /// `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
