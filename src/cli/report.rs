@@ -897,6 +897,21 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 let _ = writeln!(md, "| angle slope, set ({set}) (deg per unit f) | steeper than (a), (b) | {} | — |", pm(slope, se, 3));
             }
             let _ = writeln!(md, "| angle at f = 0 from the fit, set ({set}) (deg) | (a), (b) ≈ 10° below experiment | {} | — |", pm(a0, ae, 2));
+            // Where a slope differs, whether f = 0 makes the difference: the fit without it
+            // (a diagnostic, not the paper's number; at f = 0 seeds scatter most, and the
+            // cohesion switches on).
+            let magnetic: Vec<(f64, f64, f64)> =
+                angle.iter().copied().filter(|p| p.0 > 0.0).collect();
+            if set != "c" && magnetic.len() >= 3 && magnetic.len() < angle.len() {
+                if let Some((_, slope, se, _)) = weighted_line(&magnetic) {
+                    let _ = writeln!(
+                        md,
+                        "| angle slope over f > 0 only, set ({set}) (deg per unit f; a diagnostic) | ≈ 0.5 (over all f) | {} | {} |",
+                        pm(slope, se, 3),
+                        verdict(slope, se, 0.5, magnetic.len())
+                    );
+                }
+            }
         }
         if let Some((r0, slope, se, re)) = weighted_line(&rough) {
             let _ = writeln!(
