@@ -913,20 +913,35 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 }
             }
         }
-        if let Some((r0, slope, se, re)) = weighted_line(&rough) {
-            let _ = writeln!(
-                md,
-                "| roughness at f = 0, set ({set}) (D) | ≈ 0.7 | {} | {} |",
-                pm(r0, re, 3),
-                verdict(r0, re, 0.7, rough.len())
-            );
-            let _ = writeln!(
-                md,
-                "| roughness slope, set ({set}) (D per unit f) | ≈ 0.12 | {} | {} |",
-                pm(slope, se, 4),
-                verdict(slope, se, 0.12, rough.len())
-            );
-        }
+        // A fitted line's intercept and slope, each beside the paper's value: (label, paper
+        // value, digits) per row.
+        let line_rows = |md: &mut String,
+                         points: &[(f64, f64, f64)],
+                         at_zero: (&str, f64, usize),
+                         slope_row: (&str, f64, usize)| {
+            if let Some((v0, slope, se, e0)) = weighted_line(points) {
+                for ((label, paper, digits), (v, e)) in
+                    [(at_zero, (v0, e0)), (slope_row, (slope, se))]
+                {
+                    let _ = writeln!(
+                        md,
+                        "| {label} | ≈ {paper} | {} | {} |",
+                        pm(v, e, digits),
+                        verdict(v, e, paper, points.len())
+                    );
+                }
+            }
+        };
+        line_rows(
+            &mut md,
+            &rough,
+            (&format!("roughness at f = 0, set ({set}) (D)"), 0.7, 3),
+            (
+                &format!("roughness slope, set ({set}) (D per unit f)"),
+                0.12,
+                4,
+            ),
+        );
         // The three readings of the flow (see the avalanche section): (A) from the summaries,
         // (B) and (C) from each run's steady avalanches.
         let mut ratio_flows = Vec::new();
@@ -944,20 +959,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         for (reading, points) in std::iter::once(("A", flow.clone())).chain(ratio_flows) {
             let granular: Vec<(f64, f64, f64)> =
                 points.iter().copied().filter(|p| p.0 < 7.0).collect();
-            if let Some((q0, slope, se, qe)) = weighted_line(&granular) {
-                let _ = writeln!(
-                    md,
-                    "| avalanche flow at f = 0, set ({set}), reading ({reading}) (1/s) | ≈ 182 | {} | {} |",
-                    pm(q0, qe, 0),
-                    verdict(q0, qe, 182.0, granular.len())
-                );
-                let _ = writeln!(
-                    md,
-                    "| avalanche flow slope for f < 7, set ({set}), reading ({reading}) (1/s per unit f) | ≈ 74 | {} | {} |",
-                    pm(slope, se, 1),
-                    verdict(slope, se, 74.0, granular.len())
-                );
-            }
+            line_rows(
+                &mut md,
+                &granular,
+                (
+                    &format!("avalanche flow at f = 0, set ({set}), reading ({reading}) (1/s)"),
+                    182.0,
+                    0,
+                ),
+                (
+                    &format!(
+                        "avalanche flow slope for f < 7, set ({set}), reading ({reading}) (1/s per unit f)"
+                    ),
+                    74.0,
+                    1,
+                ),
+            );
         }
     }
     if let (Some(a), Some(c)) = (angle_at_0.get("a"), angle_at_0.get("c")) {
