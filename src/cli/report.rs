@@ -944,17 +944,19 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
         // The three readings of the flow (see the avalanche section): (A) from the summaries,
         // (B) and (C) from each run's steady avalanches.
+        let mut avalanches: BTreeMap<&str, Vec<Avalanche>> = BTreeMap::new();
+        for r in &rs {
+            avalanches.insert(r.name.as_str(), r.steady_avalanches()?);
+        }
         let mut ratio_flows = Vec::new();
         for (label, count) in [("B", FlowCount::Gaps), ("C", FlowCount::Grains)] {
-            let mut per_run: BTreeMap<String, (f64, f64)> = BTreeMap::new();
-            for r in &rs {
-                let q = avalanche_flow_ratio(&r.steady_avalanches()?, count)
+            let flow_of = |r: &Run| {
+                avalanche_flow_ratio(&avalanches[r.name.as_str()], count)
                     .map_or((f64::NAN, f64::NAN), |q| {
                         (q.flow_per_s, q.flow_std_error_per_s)
-                    });
-                per_run.insert(r.name.clone(), q);
-            }
-            ratio_flows.push((label, by_f_with(&rs, |r| per_run[&r.name])));
+                    })
+            };
+            ratio_flows.push((label, by_f_with(&rs, flow_of)));
         }
         for (reading, points) in std::iter::once(("A", flow.clone())).chain(ratio_flows) {
             let granular: Vec<(f64, f64, f64)> =
