@@ -845,6 +845,14 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which underestimates the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run. The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value.\n");
     let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
     let _ = writeln!(md, "|---|---|---|---|");
+    // Every heap's steady avalanches, read once: for the flow readings of each set and for the
+    // avalanche statistics of the main set.
+    let mut avalanches: BTreeMap<&str, Vec<Avalanche>> = BTreeMap::new();
+    for set in &sets {
+        for r in of_set(set) {
+            avalanches.insert(r.name.as_str(), r.steady_avalanches()?);
+        }
+    }
     let mut angle_at_0: BTreeMap<String, (f64, f64)> = BTreeMap::new();
     for (k, set) in sets.iter().enumerate() {
         let rs = of_set(set);
@@ -944,10 +952,6 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
         // The three readings of the flow (see the avalanche section): (A) from the summaries,
         // (B) and (C) from each run's steady avalanches.
-        let mut avalanches: BTreeMap<&str, Vec<Avalanche>> = BTreeMap::new();
-        for r in &rs {
-            avalanches.insert(r.name.as_str(), r.steady_avalanches()?);
-        }
         let mut ratio_flows = Vec::new();
         for (label, count) in [("B", FlowCount::Gaps), ("C", FlowCount::Grains)] {
             let flow_of = |r: &Run| {
@@ -1013,7 +1017,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         by_force
             .entry(key)
             .or_default()
-            .extend(r.steady_avalanches()?);
+            .extend(avalanches[r.name.as_str()].iter().cloned());
         let (steps, dt) = (r.steady_outflow_steps()?, r.time_step_s());
         inner_gaps.entry(key).or_default().extend(
             steps
