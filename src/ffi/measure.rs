@@ -610,6 +610,22 @@ pub unsafe extern "C" fn magpile_fit_stretched_exponential(
     )
 }
 
+/// Writes a flow (required) and its standard error (`flow_error` may be NULL), both
+/// particles/s, for the two flow functions below.
+///
+/// # Safety
+/// `flow` NULL or writable; `flow_error` NULL or writable.
+unsafe fn write_flow(flow: *mut f64, flow_error: *mut f64, value: f64, error: f64) -> FfiResult {
+    // SAFETY: forwarded contract.
+    unsafe {
+        write_out(flow, "flow", value)?;
+        if !flow_error.is_null() {
+            flow_error.write(error);
+        }
+    }
+    Ok(())
+}
+
 /// Average avalanche flow (particles/s) and its standard error: the inverse slope of the mean
 /// duration versus size over avalanches of at least `min_size` particles (2 recommended:
 /// single-event avalanches have zero duration whatever the flow).
@@ -630,13 +646,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
             let av = unsafe { read_avalanches(avalanches, n)? };
             let f = average_avalanche_flow(&av, min_size, u64::MAX).map_err(no_data)?;
             // SAFETY: forwarded contract.
-            unsafe {
-                write_out(flow, "flow", f.flow_per_s)?;
-                if !flow_error.is_null() {
-                    flow_error.write(f.flow_std_error_per_s);
-                }
-            }
-            Ok(())
+            unsafe { write_flow(flow, flow_error, f.flow_per_s, f.flow_std_error_per_s) }
         },
         || {},
     )
@@ -676,13 +686,7 @@ pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
             let av = unsafe { read_avalanches(avalanches, n)? };
             let q = avalanche_flow_ratio(&av, count).map_err(no_data)?;
             // SAFETY: forwarded contract.
-            unsafe {
-                write_out(flow, "flow", q.flow_per_s)?;
-                if !flow_error.is_null() {
-                    flow_error.write(q.flow_std_error_per_s);
-                }
-            }
-            Ok(())
+            unsafe { write_flow(flow, flow_error, q.flow_per_s, q.flow_std_error_per_s) }
         },
         || {},
     )
