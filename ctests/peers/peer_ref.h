@@ -1,6 +1,7 @@
 /* Reader for the peers' reference files in ctests/peers/reference/ (written by run_peers.py):
  * '#' lines are provenance ("# param name = value" among them), every other line is one row of
- * whitespace-separated fields. */
+ * whitespace-separated fields. A file longer than REF_MAX_ROWS rows is marked `truncated`;
+ * callers check it. */
 #ifndef MAGPILE_PEER_REF_H
 #define MAGPILE_PEER_REF_H
 
@@ -13,6 +14,7 @@
 
 typedef struct {
     int rows, found;
+    int truncated; /* 1 if the file had more than REF_MAX_ROWS rows (the rest not read) */
     char kind[REF_MAX_ROWS][16];              /* first field of each row */
     double v[REF_MAX_ROWS][REF_MAX_COLS];     /* numeric fields (the first as well if numeric) */
     int cols[REF_MAX_ROWS];
@@ -35,7 +37,10 @@ static inline void ref_load(peer_ref *r, const char *dir, const char *name) {
             }
             continue;
         }
-        if (r->rows >= REF_MAX_ROWS) break;
+        if (r->rows >= REF_MAX_ROWS) {
+            r->truncated = 1;
+            break;
+        }
         int c = 0;
         for (char *tok = strtok(line, " \t\n"); tok && c < REF_MAX_COLS; tok = strtok(NULL, " \t\n")) {
             if (c == 0) snprintf(r->kind[r->rows], sizeof r->kind[0], "%.15s", tok);
