@@ -198,13 +198,13 @@ fn pile_matches_lammps_statistically() {
 
 /// The avalanches of the pile (benchmark 4, set (a), f = 0): LAMMPS's outflow events
 /// (`PEERS_PILE_REMOVAL_EVERY=100`, 3000 insertions) and magpile's, both through magpile's
-/// avalanche detector, compared statistically (`ctests/peers/peer_avalanches.c`). Four magpile
-/// seeds of 9 M steps each, ≈ 17 min of CPU in a release build, so not run by default:
-/// `cargo test --release --test peers -- --ignored pile_avalanches`.
+/// avalanche detector, compared statistically (`ctests/peers/peer_avalanches.c`, which says why
+/// eight seeds). Eight magpile seeds of 9 M steps each, ≈ 35 min of CPU in a release build, so
+/// not run by default: `cargo test --release --test peers -- --ignored pile_avalanches`.
 #[test]
 #[ignore]
 fn pile_avalanches_match_lammps_statistically() {
-    let out = build_and_run_with("peer_avalanches", &["4"]);
+    let out = build_and_run_with("peer_avalanches", &["8"]);
     assert!(!out.contains("compared nothing"), "{out}");
     assert!(out.contains("peer_avalanches: all checks passed"), "{out}");
 }

@@ -5,7 +5,7 @@
  * (magpile_avalanches_from_events) beside the same detector on magpile's outflow events, for
  * several magpile seeds of the same pile.
  *
- *   usage: peer_avalanches <reference dir> [seeds (default 4)] [case (default lammps-gs-rm100)]
+ *   usage: peer_avalanches <reference dir> [seeds (default 8)] [case (default lammps-gs-rm100)]
  *
  * Like with like:
  *   - magpile removes a grain at the end of the step it leaves; LAMMPS finds it at its next
@@ -29,8 +29,16 @@
  * all grain sizes and the random streams (docs/peers.md). So its run is compared two-sided
  * with the seed-to-seed scatter of magpile's runs: the mean of its k draws within
  * 3 sd sqrt(1/k + 1/seeds) of magpile's mean (sd: magpile's seeds; with k > 1, the pooled sd of
- * seeds and draws), the standard error of a difference of two means, as in peer_pile.c. With
- * ~4 seeds the sd itself is uncertain by ~40 %: this catches gross disagreements only. */
+ * seeds and draws), the standard error of a difference of two means, as in peer_pile.c.
+ *
+ * Why 8 seeds: a run's avalanche statistics keep the character of its random base (the grains
+ * frozen on the sticky bottom early on) for the whole run. In the paper-length magpile runs of
+ * this pile (runs/paper-k10-v2/f0_seta_seed{1,2,3,4,13}, the same removal rule) the single-grain
+ * share over steps 3-9 M was 0.343 0.356 0.339 0.312 0.441 and kept each seed's level over the
+ * next 27 M steps (seed 13: 0.47-0.52, seed 4: 0.29-0.34): the seed-to-seed scatter is the
+ * bases', not the counting noise of ~500 avalanches (binomial 0.021), and seeds 1-4 alone
+ * understate it (0.015 against 0.049 with seed 13). The sd of 8 seeds is uncertain by ~27 %:
+ * this catches gross disagreements only. */
 #include "check.h"
 #include "peer_ref.h"
 
@@ -90,8 +98,8 @@ int main(int argc, char **argv) {
         return 2;
     }
     const char *dir = argv[1];
-    int seeds = argc > 2 ? atoi(argv[2]) : 4;
-    if (seeds < 2 || seeds > MAXSEEDS) seeds = 4;
+    int seeds = argc > 2 ? atoi(argv[2]) : 8;
+    if (seeds < 2 || seeds > MAXSEEDS) seeds = 8;
     const char *peer = argc > 3 ? argv[3] : "lammps-gs-rm100";
 
     magpile_analysis_options opts;

@@ -11,9 +11,9 @@ runs each on ctests/peers/reference/ and puts its side-by-side table and its ver
 report; measures the angle of repose and roughness of every committed final pile snapshot and
 of magpile's own seeds with `magpile surface` (the same analysis for every code) and draws the
 set (a), f = 0 pile of every code with it; and tabulates the committed cost benchmark files.
-The programs run side by side (--jobs, default all cores); the whole report takes about 35
-minutes of CPU (the piles: 6 magpile seeds of 1000 insertions
-for each of three cases, 4 seeds of 3000 insertions for the avalanches). --only makes a partial
+The programs run side by side (--jobs, default all cores); the whole report takes about 55
+minutes of CPU (the piles: 6 magpile seeds of 1000 insertions for each of three cases, 8 seeds
+of 3000 insertions for the avalanches, the longest single program at ~35 min). --only makes a partial
 report, which says which sections it left out. docs/peers.md explains every benchmark and reads
 the numbers; this file only gathers them.
 """
@@ -193,7 +193,7 @@ def main():
             runs.append(("peer_pile", (str(a.seeds), os.path.join(snaps, f"pile_{pile_set}{fs}_magpile"),
                                        pile_set, f)))
     if "avalanches" in only:
-        runs.append(("peer_avalanches", ("4",)))
+        runs.append(("peer_avalanches", ("8",)))
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs)
     futures = {r: pool.submit(run_program, programs[r[0]], list(r[1])) for r in runs}
 
@@ -284,12 +284,13 @@ def main():
             md.append(f"![{label}]({rel})\n")
 
     if "avalanches" in only:
-        section("4. Avalanches of the set (a), f = 0 pile (LAMMPS)", "peer_avalanches", ["4"],
+        section("4. Avalanches of the set (a), f = 0 pile (LAMMPS)", "peer_avalanches", ["8"],
                 "LAMMPS's outflow events (grains removed every 100 steps, "
                 "`PEERS_PILE_REMOVAL_EVERY=100`) and magpile's, put on the same 100-step grid, "
                 "through magpile's avalanche detector (3000-step gap); avalanches after the first "
-                "third of the run; LAMMPS's run against the scatter of 4 magpile seeds.",
-                shown="REF 4")
+                "third of the run; LAMMPS's run against the scatter of 8 magpile seeds (why 8: "
+                "`peer_avalanches.c`).",
+                shown="REF 8")
 
     if "cost" in only:
         md.append("## 6. Cost on the same steady piles\n")
