@@ -194,6 +194,8 @@ def main():
                                        pile_set, f)))
     if "avalanches" in only:
         runs.append(("peer_avalanches", ("8",)))
+    # The longest first (the avalanches, then the piles), so that it does not start last.
+    runs.reverse()
     pool = concurrent.futures.ThreadPoolExecutor(max_workers=a.jobs)
     futures = {r: pool.submit(run_program, programs[r[0]], list(r[1])) for r in runs}
 
