@@ -111,7 +111,7 @@ int main(int argc, char **argv) {
     static double peer_grains[MAXDRAWS][REF_MAX_ROWS];
     double pq[MAXDRAWS][NQ];
     int draws = 0;
-    long insertions = 0, every = 0;
+    long insertions = 0, every = 0, interval = 0;
     double dt = NAN;
     for (int d = 0; d < MAXDRAWS; d++) {
         char series[160], outflow[160], draw[16] = "";
@@ -122,16 +122,18 @@ int main(int argc, char **argv) {
         if (!ref.found) continue;
         long ins = (long)ref_param(dir, series, "insertions");
         long rm = (long)ref_param(dir, series, "removal_every");
+        long iv = (long)ref_param(dir, series, "interval");
         double step = ref_param(dir, series, "dt");
-        CHECK(ins > 0 && ref.rows == ins && !ref.truncated);
-        CHECK(rm >= 1 && rm <= 3000 && step > 0);
-        if (!(ins > 0 && ref.rows == ins && rm >= 1 && step > 0)) continue;
-        if (insertions && (ins != insertions || rm != every)) {
+        int usable = ins > 0 && ref.rows == ins && !ref.truncated && iv > 0 && rm >= 1 &&
+                     rm <= iv && step > 0;
+        CHECK(usable);
+        if (!usable) continue;
+        if (insertions && (ins != insertions || rm != every || iv != interval)) {
             printf("%s: %ld insertions every %ld steps, not %ld, %ld: skipped\n", series, ins, rm,
                    insertions, every);
             continue;
         }
-        insertions = ins, every = rm, dt = step;
+        insertions = ins, every = rm, interval = iv, dt = step;
         for (long i = 0; i < ins; i++) peer_grains[draws][i] = ref.v[i][1];
         const double peer_total = ref.v[ins - 1][3]; /* outflow total at the end */
         ref_load(&ref, dir, outflow);
@@ -145,7 +147,8 @@ int main(int argc, char **argv) {
         CHECK(n < MAXEVENTS);
         /* The events must add up to the series' outflow total: none lost. */
         CHECK((double)n == peer_total);
-        if (!observe(n, gap, dt, (uint64_t)(1 + (insertions / 3) * 3000), pq[draws])) {
+        /* The window: from the end of the first third of the insertions. */
+        if (!observe(n, gap, dt, (uint64_t)(1 + (insertions / 3) * interval), pq[draws])) {
             printf("%s: fewer than 2 avalanches after insertion %ld: skipped\n", outflow,
                    insertions / 3);
             continue;
@@ -158,7 +161,7 @@ int main(int argc, char **argv) {
                peer);
         return check_done("peer_avalanches");
     }
-    const uint64_t from = (uint64_t)(1 + (insertions / 3) * 3000);
+    const uint64_t from = (uint64_t)(1 + (insertions / 3) * interval);
 
     double mq[MAXSEEDS][NQ];
     static double mag_grains[MAXSEEDS][REF_MAX_ROWS];
@@ -168,13 +171,13 @@ int main(int argc, char **argv) {
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         c.removal = MAGPILE_REMOVAL_BEYOND_CUTOFF;
-        CHECK(c.time_step == dt);
+        CHECK(c.time_step == dt && c.insertion_interval == (uint64_t)interval);
         magpile_sim *sim;
         OK(magpile_sim_create(&c, &sim));
         size_t n = 0;
         OK(magpile_sim_step(sim, 1));
         for (long k = 0; k < insertions; k++) {
-            OK(magpile_sim_step(sim, 3000));
+            OK(magpile_sim_step(sim, (uint64_t)interval));
             uint64_t count;
             OK(magpile_sim_get_particle_count(sim, &count));
             mag_grains[s][k] = (double)count;
