@@ -424,6 +424,27 @@ fn status_tells_the_state_of_each_run() {
         true,
         Some(format!("{}\n", std::process::id())),
     );
+    // A running process's progress file: 7500 steps left at 7500/7530 steps/s, updated now,
+    // is 7530 s, 2 h 5.5 min, left (the few seconds this test takes keep it above 2 h 5 min).
+    // A progress file older than the lock is an earlier process's and is not read.
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .unwrap()
+        .as_secs();
+    let progress = format!(
+        "step = 1500\ntotal_steps = 9000\nsteps_per_second = {}\nupdated_unix_seconds = {now}\n",
+        7500.0 / 7530.0
+    );
+    make("timed_run", true, Some(format!("{}\n", std::process::id())));
+    std::fs::write(sweep.join("timed_run/progress.txt"), &progress).unwrap();
+    make("old_progress_run", true, None);
+    std::fs::write(sweep.join("old_progress_run/progress.txt"), &progress).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    std::fs::write(
+        sweep.join("old_progress_run/lock"),
+        format!("{}\n", std::process::id()),
+    )
+    .unwrap();
     make("stopped_run", true, None);
     make("stale_run", true, Some("4294967294\n".into()));
     make("restart_run", false, None);
@@ -441,12 +462,19 @@ fn status_tells_the_state_of_each_run() {
         ("done_run", "done (step 9000 of 9000 (100 %)"),
         ("running_run", running.as_str()),
         ("running_run", "step 1500 of 9000 (17 %)"),
+        (
+            "timed_run",
+            "(step 1500 of 9000 (17 %)), 1 steps/s, about 2 h 5 min left",
+        ),
+        ("old_progress_run", "running, process"),
         ("stopped_run", "resumes from its last checkpoint"),
         ("stale_run", "stale lock of process 4294967294"),
         ("restart_run", "no checkpoint: starts again"),
     ] {
         assert!(line(name).contains(expected), "{name}: {expected}\n{text}");
     }
+    assert!(!line("running_run").contains("left"), "{text}");
+    assert!(!line("old_progress_run").contains("left"), "{text}");
     // One run folder given directly; a folder without runs; a flag is refused.
     let out = magpile().arg("status").arg(&done).output().unwrap();
     assert_eq!(String::from_utf8_lossy(&out.stdout).lines().count(), 1);

@@ -67,7 +67,9 @@ RUN OPTIONS
   --out DIR           write summary.json (last, when the run is complete), config.txt,
                       counts.csv, surface.csv, outflow.csv (appended as the run goes),
                       avalanches.csv, final.txt and pile.svg into DIR; DIR/lock holds the
-                      running process's id (a second run into DIR is refused, exit 2)
+                      running process's id (a second run into DIR is refused, exit 2) and
+                      DIR/progress.txt its step and rate every 30 s (`magpile status` reads
+                      them for the time left; removed when the run is complete)
   --sample-interval N steps between surface samples                             [500]
   --extra-steps N     steps to run after the last insertion                     [0]
   --param NAME=VALUE  set any model parameter of magpile::Config by name (SI units), e.g.
@@ -407,6 +409,7 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let terminal = std::io::stderr().is_terminal();
     let chunk = (cfg.insertion_interval * 50).max(opts.sample_interval);
     let mut last_line = Instant::now();
+    let mut last_progress_file = Instant::now();
     while world.step_count() < total_steps {
         let mut n = chunk.min(total_steps - world.step_count());
         if checkpoint_path.is_some() {
@@ -445,6 +448,10 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
             );
         }
         if let Some(dir) = &opts.out {
+            if last_progress_file.elapsed().as_secs_f64() >= PROGRESS_FILE_SECONDS {
+                last_progress_file = Instant::now();
+                write_progress_file(dir, world.step_count(), total_steps, started, started_step)?;
+            }
             if opts.snapshot_every > 0 && world.step_count() % opts.snapshot_every == 0 {
                 append_dump(&dir.join("snapshots.dump"), &world)?;
             }
@@ -830,9 +837,10 @@ fn run_state(dir: &std::path::Path) -> String {
         .and_then(lock_holder)
         .map_or("?".to_string(), |p| p.to_string());
     match (lock, checkpoint) {
-        (Some(text), _) if lock_holder_alive(&text) => {
-            format!("running, process {holder} ({progress})")
-        }
+        (Some(text), _) if lock_holder_alive(&text) => match time_left(dir) {
+            Some(left) => format!("running, process {holder} ({progress}), {left}"),
+            None => format!("running, process {holder} ({progress})"),
+        },
         (Some(_), true) => format!(
             "stopped at {progress}, stale lock of process {holder} (taken over by the next \
              run); resumes from its last checkpoint"
@@ -1426,7 +1434,86 @@ fn write_outputs(
     write_file(dir.join("pile.svg"), &pile_svg(world, &snap))?;
     // Last: a run directory with a summary.json is complete (sweep skips it).
     write_file(dir.join("summary.json"), &summary.json())?;
+    // A complete run has no progress to tell; a file that cannot be removed only misleads
+    // `status` about a finished run, which it reports as done from the summary anyway.
+    let _ = std::fs::remove_file(dir.join(PROGRESS_FILE));
     Ok(())
+}
+
+/// The file in which a running process tells its step and rate (for `magpile status`).
+const PROGRESS_FILE: &str = "progress.txt";
+/// How often (wall-clock seconds) the running process rewrites [`PROGRESS_FILE`].
+const PROGRESS_FILE_SECONDS: f64 = 30.0;
+
+/// Rewrite `dir/progress.txt` atomically (write, then rename): the step reached, the run's
+/// total, and this process's rate in steps per second since it started (at `started_step`, so
+/// a resumed run's rate counts only its own steps).
+fn write_progress_file(
+    dir: &std::path::Path,
+    step: u64,
+    total_steps: u64,
+    started: Instant,
+    started_step: u64,
+) -> Result<(), Failure> {
+    let rate = (step - started_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let text = format!(
+        "# magpile run progress, rewritten every {PROGRESS_FILE_SECONDS} s by the running process\n\
+         step = {step}\n\
+         total_steps = {total_steps}\n\
+         steps_per_second = {rate:.3}\n\
+         updated_unix_seconds = {now}\n"
+    );
+    let tmp = dir.join(format!("{PROGRESS_FILE}.tmp"));
+    std::fs::write(&tmp, text)
+        .and_then(|_| std::fs::rename(&tmp, dir.join(PROGRESS_FILE)))
+        .map_err(|e| Failure::Run(format!("cannot write {}: {e}", tmp.display())))
+}
+
+/// What a running process's `progress.txt` says, for `status`: the time left in words, or
+/// None when the file is missing, unreadable, or older than the lock (left by an earlier
+/// process).
+fn time_left(dir: &std::path::Path) -> Option<String> {
+    let path = dir.join(PROGRESS_FILE);
+    let modified = |p: std::path::PathBuf| std::fs::metadata(p).ok()?.modified().ok();
+    if modified(path.clone())? < modified(dir.join("lock"))? {
+        return None;
+    }
+    let text = std::fs::read_to_string(&path).ok()?;
+    let value = |key: &str| -> Option<f64> {
+        text.lines()
+            .filter_map(|l| l.split_once('='))
+            .find(|(k, _)| k.trim() == key)?
+            .1
+            .trim()
+            .parse()
+            .ok()
+    };
+    let (step, total, rate, updated) = (
+        value("step")?,
+        value("total_steps")?,
+        value("steps_per_second")?,
+        value("updated_unix_seconds")?,
+    );
+    if !(rate > 0.0 && total >= step) {
+        return None;
+    }
+    let now = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .ok()?
+        .as_secs_f64();
+    let left = ((total - step) / rate - (now - updated).max(0.0)).max(0.0);
+    let words = if left < 120.0 {
+        format!("{left:.0} s")
+    } else if left < 7200.0 {
+        format!("{:.0} min", (left / 60.0).floor())
+    } else {
+        let minutes = (left / 60.0).floor() as u64;
+        format!("{} h {} min", minutes / 60, minutes % 60)
+    };
+    Some(format!("{rate:.0} steps/s, about {words} left"))
 }
 
 /// A snapshot from any code: disks (surface particles black, frozen grey, others blue) and the
