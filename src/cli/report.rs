@@ -430,6 +430,101 @@ fn mts_note(runs: &[Run]) -> Option<String> {
 /// freedom, which exceeds 2 × 10 with probability 0.03.
 const FORM_REJECTED_ABOVE: f64 = 2.0;
 
+/// The verdict of one of our values `v ± e` against the paper's `target`: within 2σ or not.
+/// `points` is how many f the value rests on: a line through two points has no scatter, so its
+/// errors come from the runs' own error bars alone, which `weighted_line` cannot scale up by χ²
+/// as it does for three or more.
+fn verdict(v: f64, e: f64, target: f64, points: usize) -> String {
+    let word = if !v.is_finite() {
+        "n/a"
+    } else if (v - target).abs() <= 2.0 * e.max(1e-12) {
+        "yes (within 2σ)"
+    } else {
+        "no"
+    };
+    if points == 2 {
+        format!("{word}; two f only, so the error is not checked against any scatter")
+    } else {
+        word.to_string()
+    }
+}
+
+/// A fitted line's intercept and slope, each beside the paper's value: (label, paper value,
+/// digits) per row.
+fn line_rows(
+    md: &mut String,
+    points: &[(f64, f64, f64)],
+    at_zero: (&str, f64, usize),
+    slope_row: (&str, f64, usize),
+) {
+    if let Some((v0, slope, se, e0)) = weighted_line(points) {
+        for ((label, paper, digits), (v, e)) in [(at_zero, (v0, e0)), (slope_row, (slope, se))] {
+            let _ = writeln!(
+                md,
+                "| {label} | ≈ {paper} | {} | {} |",
+                pm(v, e, digits),
+                verdict(v, e, paper, points.len())
+            );
+        }
+    }
+}
+
+/// The report's rows for the roughness of one set against the paper's "at zero magnetization
+/// the average surface roughness is about 0.7 particle diameters, and in all cases increases by
+/// approximately 0.12 particle diameters per unit change of" f. `rough` is (f, mean, error) per
+/// f, as [`by_f`] gives it; `seeds_at_zero` how many runs make its f = 0 point.
+fn roughness_rows(set: &str, rough: &[(f64, f64, f64)], seeds_at_zero: usize) -> String {
+    let mut md = String::new();
+    // The paper gives the roughness at f = 0 as a measured value ("at zero magnetization
+    // the average surface roughness is about 0.7"), so the f = 0 point itself (the mean of
+    // its seeds) is compared with it; the line's intercept follows, as a diagnostic of how
+    // straight the roughness rises.
+    if let Some(&(f, v, e)) = rough.first() {
+        if f == 0.0 {
+            let _ = writeln!(
+                md,
+                "| roughness at f = 0, set ({set}), measured (D) | ≈ 0.7 | {} | {} |",
+                pm(v, e, 3),
+                verdict(v, e, 0.7, 1) // one point, not a line
+                    + if seeds_at_zero == 1 {
+                        "; one seed, so the error is its within-run one, smaller than the \
+                         seeds' scatter"
+                    } else {
+                        ""
+                    }
+            );
+        }
+    }
+    line_rows(
+        &mut md,
+        rough,
+        (
+            &format!("roughness at f = 0 from the fit, set ({set}) (D; a diagnostic)"),
+            0.7,
+            3,
+        ),
+        (
+            &format!("roughness slope, set ({set}) (D per unit f)"),
+            0.12,
+            4,
+        ),
+    );
+    // Whether the line is straight down to f = 0: the slope of the magnetic points alone.
+    let magnetic: Vec<(f64, f64, f64)> = rough.iter().copied().filter(|p| p.0 > 0.0).collect();
+    if magnetic.len() >= 3 && magnetic.len() < rough.len() {
+        if let Some((r0, slope, se, r0e)) = weighted_line(&magnetic) {
+            let _ = writeln!(
+                md,
+                "| roughness slope over f > 0 only, set ({set}) (D per unit f; a diagnostic; its line meets f = 0 at {}) | ≈ 0.12 (over all f) | {} | {} |",
+                pm(r0, r0e, 3),
+                pm(slope, se, 4),
+                verdict(slope, se, 0.12, magnetic.len())
+            );
+        }
+    }
+    md
+}
+
 /// Weighted (1/σ²) least-squares line: (intercept, slope, slope error, intercept error).
 /// Points without a finite positive error get the mean error.
 fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
@@ -842,7 +937,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "![angle](fig2_angle.svg) ![roughness](fig2_roughness.svg) ![flow](fig5_flow.svg)\n"
     );
-    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which underestimates the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run. The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value.\n");
+    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which underestimates the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run. The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value. The paper states the roughness at f = 0 as a measured value, so ours is the f = 0 point (the mean of its seeds); the line's intercept is shown beside it as a diagnostic of how straight the roughness rises.\n");
     let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
     let _ = writeln!(md, "|---|---|---|---|");
     // Every heap's steady avalanches, read once: for the flow readings of each set and for the
@@ -877,22 +972,6 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 angle_at_0.insert(set.clone(), (a, e));
             }
         }
-        // A line through two points has no scatter: its errors come from the runs' own error
-        // bars alone, which `weighted_line` cannot scale up by χ² as it does for three or more.
-        let verdict = |v: f64, e: f64, target: f64, points: usize| -> String {
-            let word = if !v.is_finite() {
-                "n/a"
-            } else if (v - target).abs() <= 2.0 * e.max(1e-12) {
-                "yes (within 2σ)"
-            } else {
-                "no"
-            };
-            if points == 2 {
-                format!("{word}; two f only, so the error is not checked against any scatter")
-            } else {
-                word.to_string()
-            }
-        };
         if let Some((a0, slope, se, ae)) = weighted_line(&angle) {
             if set != "c" {
                 let _ = writeln!(
@@ -921,35 +1000,11 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 }
             }
         }
-        // A fitted line's intercept and slope, each beside the paper's value: (label, paper
-        // value, digits) per row.
-        let line_rows = |md: &mut String,
-                         points: &[(f64, f64, f64)],
-                         at_zero: (&str, f64, usize),
-                         slope_row: (&str, f64, usize)| {
-            if let Some((v0, slope, se, e0)) = weighted_line(points) {
-                for ((label, paper, digits), (v, e)) in
-                    [(at_zero, (v0, e0)), (slope_row, (slope, se))]
-                {
-                    let _ = writeln!(
-                        md,
-                        "| {label} | ≈ {paper} | {} | {} |",
-                        pm(v, e, digits),
-                        verdict(v, e, paper, points.len())
-                    );
-                }
-            }
-        };
-        line_rows(
-            &mut md,
-            &rough,
-            (&format!("roughness at f = 0, set ({set}) (D)"), 0.7, 3),
-            (
-                &format!("roughness slope, set ({set}) (D per unit f)"),
-                0.12,
-                4,
-            ),
-        );
+        let seeds_at_zero = rs
+            .iter()
+            .filter(|r| r.num("f") == 0.0 && r.num("roughness_d").is_finite())
+            .count();
+        md.push_str(&roughness_rows(set, &rough, seeds_at_zero));
         // The three readings of the flow (see the avalanche section): (A) from the summaries,
         // (B) and (C) from each run's steady avalanches.
         let mut ratio_flows = Vec::new();
@@ -1442,6 +1497,47 @@ mod tests {
                 && note.contains("f25_k10 (k = 10, 4.2×)"),
             "{note}"
         );
+    }
+
+    #[test]
+    fn the_roughness_at_f_0_is_compared_as_measured_and_the_fit_intercept_is_a_diagnostic() {
+        // The shape of set (a)'s roughness: the f = 0 seeds' mean 0.68 ± 0.02, and points at
+        // f = 2..10 exactly on 0.53 + 0.14·f (errors 0.01). The paper's "about 0.7 at zero
+        // magnetization" is the measured f = 0 point: 0.68 is within 2σ = 0.04 of it. The
+        // weighted line through all six points is pulled to the five magnetic ones, whose
+        // errors are half f = 0's: its intercept ≈ 0.56 is "no", as the line's must be when
+        // the roughness bends below f = 2. The magnetic points alone meet f = 0 at 0.530
+        // with slope 0.1400 exactly (they lie on their line, so χ² = 0 and no scaling).
+        let mut rough = vec![(0.0, 0.68, 0.02)];
+        rough.extend((1..=5).map(|k| {
+            let f = 2.0 * k as f64;
+            (f, 0.53 + 0.14 * f, 0.01)
+        }));
+        let rows = roughness_rows("a", &rough, 5);
+        let row = |start: &str| {
+            rows.lines()
+                .find(|l| l.starts_with(start))
+                .unwrap_or_else(|| panic!("no row {start}:\n{rows}"))
+                .to_string()
+        };
+        assert_eq!(
+            row("| roughness at f = 0, set (a), measured"),
+            "| roughness at f = 0, set (a), measured (D) | ≈ 0.7 | 0.680 ± 0.020 | yes (within 2σ) |"
+        );
+        let fit = row("| roughness at f = 0 from the fit, set (a)");
+        assert!(fit.ends_with("| no |"), "{fit}");
+        let magnetic = row("| roughness slope over f > 0 only, set (a)");
+        assert!(magnetic.contains("meets f = 0 at 0.530 ± "), "{magnetic}");
+        assert!(magnetic.contains("| 0.1400 ± "), "{magnetic}");
+        // Without an f = 0 point there is no measured row and no f > 0 diagnostic (it would
+        // repeat the line).
+        // One seed at f = 0: said beside the verdict.
+        let rows = roughness_rows("c", &rough, 1);
+        assert!(rows.contains("| yes (within 2σ); one seed, so the error is its within-run one"));
+        let rows = roughness_rows("b", &rough[1..], 0);
+        assert!(!rows.contains("measured"), "{rows}");
+        assert!(!rows.contains("over f > 0 only"), "{rows}");
+        assert!(rows.contains("| roughness slope, set (b) (D per unit f) | ≈ 0.12 | 0.1400 ± "));
     }
 
     #[test]
