@@ -93,6 +93,47 @@ fn cell(fit: &Result<StretchedExponentialFit, impl std::fmt::Display>) -> String
     }
 }
 
+/// The table of fits for the avalanches of these runs (one slice of steady outflow events per
+/// run; an avalanche never spans two runs), for every gap threshold, s_min and binning.
+fn table<'a>(runs: impl Iterator<Item = &'a [OutflowEvent]> + Clone) {
+    println!("| gap (steps) | s_min | bins/decade | avalanches | size: γ | dev/dof | duration τ > 0: γ | dev/dof | with τ ≥ gap | duration τ ≥ gap: γ | dev/dof |");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for gap in [1500u64, 3000, 6000] {
+        let options = AvalancheOptions {
+            gap_threshold_steps: gap,
+            ..AvalancheOptions::default()
+        };
+        let all: Vec<Avalanche> = runs
+            .clone()
+            .flat_map(|ev| detect_avalanches(ev, &options).expect("sorted events"))
+            .collect();
+        for s_min in [1u64, 2, 3, 5] {
+            let kept: Vec<Avalanche> = all.iter().copied().filter(|a| a.size >= s_min).collect();
+            for bins in [5.0, 20.0] {
+                let size_fit = size_distribution(&kept, bins)
+                    .and_then(|h| fit_stretched_exponential_histogram(&h));
+                let duration_fit = duration_distribution(&kept, bins)
+                    .and_then(|h| fit_stretched_exponential_histogram(&h));
+                let tail: Vec<Avalanche> = kept
+                    .iter()
+                    .copied()
+                    .filter(|a| a.duration_steps >= gap)
+                    .collect();
+                let tail_fit = duration_distribution(&tail, bins)
+                    .and_then(|h| fit_stretched_exponential_histogram(&h));
+                println!(
+                    "| {gap} | {s_min} | {bins} | {} | {} | {} | {} | {} |",
+                    kept.len(),
+                    cell(&size_fit),
+                    cell(&duration_fit),
+                    tail.len(),
+                    cell(&tail_fit)
+                );
+            }
+        }
+    }
+}
+
 fn main() {
     let dirs: Vec<String> = std::env::args().skip(1).collect();
     if dirs.is_empty() {
@@ -127,43 +168,20 @@ fn main() {
             println!("* `{name}`: {} steady outflow events", events.len());
         }
         println!();
-        println!("| gap (steps) | s_min | bins/decade | avalanches | size: γ | dev/dof | duration τ > 0: γ | dev/dof | with τ ≥ gap | duration τ ≥ gap: γ | dev/dof |");
-        println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
-        for gap in [1500u64, 3000, 6000] {
-            let options = AvalancheOptions {
-                gap_threshold_steps: gap,
-                ..AvalancheOptions::default()
-            };
-            let all: Vec<Avalanche> = runs
-                .iter()
-                .flat_map(|(_, ev)| detect_avalanches(ev, &options).expect("sorted events"))
-                .collect();
-            for s_min in [1u64, 2, 3, 5] {
-                let kept: Vec<Avalanche> =
-                    all.iter().copied().filter(|a| a.size >= s_min).collect();
-                for bins in [5.0, 20.0] {
-                    let size_fit = size_distribution(&kept, bins)
-                        .and_then(|h| fit_stretched_exponential_histogram(&h));
-                    let duration_fit = duration_distribution(&kept, bins)
-                        .and_then(|h| fit_stretched_exponential_histogram(&h));
-                    let tail: Vec<Avalanche> = kept
-                        .iter()
-                        .copied()
-                        .filter(|a| a.duration_steps >= gap)
-                        .collect();
-                    let tail_fit = duration_distribution(&tail, bins)
-                        .and_then(|h| fit_stretched_exponential_histogram(&h));
-                    println!(
-                        "| {gap} | {s_min} | {bins} | {} | {} | {} | {} | {} |",
-                        kept.len(),
-                        cell(&size_fit),
-                        cell(&duration_fit),
-                        tail.len(),
-                        cell(&tail_fit)
-                    );
-                }
-            }
-        }
+        table(runs.iter().map(|(_, ev)| ev.as_slice()));
+        println!();
+    }
+    // The paper fits one γ to "our simulation data" after noting that the three sets
+    // "gave no qualitative difference": the sets pooled, each run's avalanches its own.
+    if by_set.len() > 1 {
+        let names: Vec<String> = by_set.keys().map(|s| format!("({s})")).collect();
+        let n: usize = by_set.values().map(|r| r.len()).sum();
+        println!("## Sets {} pooled: {n} runs\n", names.join(", "));
+        table(
+            by_set
+                .values()
+                .flat_map(|runs| runs.iter().map(|(_, ev)| ev.as_slice())),
+        );
         println!();
     }
 }
