@@ -214,11 +214,6 @@ def main():
         section("3. Static pile", "peer_static", [],
                 "Committed disks settled under gravity in every code; final positions and contact "
                 "forces compared statistically.")
-    if "dipoles" in only:
-        section("5. Two dipoles (LAMMPS)", "peer_dipoles", [],
-                "Force and torque on grain 2 from grain 1; magpile has no dipole torque (the "
-                "paper's model), LAMMPS's `lj/cut/dipole/cut` does.")
-
     if "pile" in only:
         for pile_set, f in PILE_CASES:
             fs = "" if f == "0" else f"-f{f}"
@@ -293,6 +288,11 @@ def main():
                 "third of the run; LAMMPS's run against the scatter of 8 magpile seeds (why 8: "
                 "`peer_avalanches.c`).",
                 shown="REF 8")
+
+    if "dipoles" in only:
+        section("5. Two dipoles (LAMMPS)", "peer_dipoles", [],
+                "Force and torque on grain 2 from grain 1; magpile has no dipole torque (the "
+                "paper's model), LAMMPS's `lj/cut/dipole/cut` does.")
 
     if "cost" in only:
         md.append("## 6. Cost on the same steady piles\n")
