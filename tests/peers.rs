@@ -92,21 +92,35 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4), sets (a) and (b) at f = 0 (LAMMPS, YADE and LIGGGHTS)
-/// and set (a) at f = 6 (LAMMPS with its dipole torque removed): several minutes each, so not
-/// run by default: `cargo test --release --test peers -- --ignored`. Besides the C program's
-/// checks, the angle of repose of the final snapshots (magpile's seeds and the peers' runs) is
-/// measured with magpile's own analysis and printed; YADE's and LIGGGHTS's are checked
+/// The pile (benchmark 4), set (a) at f = 0, against LAMMPS, YADE and LIGGGHTS: six magpile
+/// seeds of 1000 insertions (3 M steps each, ≈ 1 min of CPU per seed in a release build), the
+/// cheapest pile case and the one every peer ran, so it runs by default. Besides the C
+/// program's checks, the angle of repose of the final snapshots (magpile's seeds and the peers'
+/// runs) is measured with magpile's own analysis and printed; YADE's and LIGGGHTS's are checked
 /// one-sided (steeper, flatter).
 #[test]
+fn pile_of_set_a_at_f_0_matches_the_peers() {
+    check_pile_cases(&[("a", "0")]);
+}
+
+/// The other pile cases of benchmark 4: set (b) at f = 0 (LAMMPS, YADE, LIGGGHTS) and set (a)
+/// at f = 6 (LAMMPS with its dipole torque removed; the dipoles make magpile's seeds ≈ 10 min
+/// of CPU), so not run by default: `cargo test --release --test peers -- --ignored`.
+#[test]
 #[ignore]
-fn pile_matches_lammps_statistically() {
+fn pile_of_set_b_and_at_f_6_match_the_peers() {
+    check_pile_cases(&[("b", "0"), ("a", "6")]);
+}
+
+/// Runs `peer_pile` with six magpile seeds for each (set, f) case and checks the angles of
+/// repose of the final snapshots (see [`pile_of_set_a_at_f_0_matches_the_peers`]).
+fn check_pile_cases(cases: &[(&str, &str)]) {
     let dir = profile_dir().join("ctests-peers");
     std::fs::create_dir_all(&dir).unwrap();
     let reference = root().join("ctests/peers/reference");
     // Every case runs even if an earlier one fails; the failures are reported together.
     let mut failed = Vec::new();
-    for (set, f) in [("a", "0"), ("b", "0"), ("a", "6")] {
+    for &(set, f) in cases {
         let fsuffix = if f == "0" {
             String::new()
         } else {
