@@ -690,6 +690,91 @@ fn invert3(a: [[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     Some(inv)
 }
 
+/// The objective (χ² or deviance), its curvature matrix and its descent vector at θ.
+type Equations = (f64, [[f64; 3]; 3], [f64; 3]);
+
+/// Levenberg–Marquardt minimization of a stretched-exponential fit's objective in θ = (ln P0,
+/// ln x0, γ) from `th` (whose equations are `start`): damped steps (λ times the diagonal, λ from
+/// 1e-3, ÷10 on success, ×10 on failure), γ kept positive, at most 500 iterations; it stops when
+/// `small_gain(old, new)` holds and every step component is below `step_tolerance`, or when no
+/// downhill step is left (λ > 1e15, the minimum to working precision). Returns θ, the objective,
+/// the curvature matrix at θ and the iterations made.
+fn levenberg_marquardt(
+    mut th: [f64; 3],
+    start: Equations,
+    equations: impl Fn([f64; 3]) -> Equations,
+    small_gain: impl Fn(f64, f64) -> bool,
+    step_tolerance: f64,
+) -> ([f64; 3], f64, [[f64; 3]; 3], usize) {
+    let (mut value, mut a, mut g) = start;
+    let mut lambda = 1e-3;
+    let mut iterations = 0;
+    for it in 1..=500 {
+        iterations = it;
+        let mut damped = a;
+        for p in 0..3 {
+            damped[p][p] += lambda * a[p][p].max(1e-12);
+        }
+        let Some(delta) = solve3(damped, g) else {
+            lambda *= 10.0;
+            continue;
+        };
+        let trial = [th[0] + delta[0], th[1] + delta[1], th[2] + delta[2]];
+        let (v2, a2, g2) = if trial[2] > 0.0 {
+            equations(trial)
+        } else {
+            (f64::INFINITY, a, g)
+        };
+        if v2.is_finite() && v2 <= value {
+            let converged = small_gain(value, v2) && delta.iter().all(|d| d.abs() < step_tolerance);
+            th = trial;
+            value = v2;
+            a = a2;
+            g = g2;
+            lambda = (lambda / 10.0).max(1e-15);
+            if converged {
+                break;
+            }
+        } else {
+            lambda *= 10.0;
+            if lambda > 1e15 {
+                break; // no downhill step any more: at the minimum to working precision
+            }
+        }
+    }
+    (th, value, a, iterations)
+}
+
+/// The fit at θ = (ln P0, ln x0, γ) with its errors from the inverse of the curvature matrix
+/// `a`; `singular` is the error's message when `a` cannot be inverted.
+fn stretched_fit(
+    th: [f64; 3],
+    a: [[f64; 3]; 3],
+    chi2: f64,
+    dof: usize,
+    iterations: usize,
+    singular: &'static str,
+) -> Result<StretchedExponentialFit, StatsError> {
+    let cov = invert3(a).ok_or(StatsError::Degenerate(singular))?;
+    if !(0..3).all(|p| cov[p][p].is_finite() && cov[p][p] >= 0.0) {
+        return Err(StatsError::Degenerate("covariance not positive"));
+    }
+    let p0 = th[0].exp();
+    let x0 = th[1].exp();
+    Ok(StretchedExponentialFit {
+        p0,
+        p0_error: p0 * cov[0][0].sqrt(),
+        x0,
+        x0_error: x0 * cov[1][1].sqrt(),
+        gamma: th[2],
+        gamma_error: cov[2][2].sqrt(),
+        chi2,
+        dof,
+        covariance: cov,
+        iterations,
+    })
+}
+
 /// χ², JᵀJ and Jᵀr for parameters θ = (ln P0, ln x0, γ) on points (ln x, ln P, σ_lnP).
 fn se_normal_equations(
     lx: &[f64],
@@ -764,69 +849,28 @@ pub fn fit_stretched_exponential(
             }
         }
     }
-    let Some((_, mut th)) = best else {
+    let Some((_, th)) = best else {
         return Err(StatsError::Degenerate(
             "the data do not decrease like a stretched exponential",
         ));
     };
 
-    let (mut chi2, mut a, mut g) = se_normal_equations(&lx, &ly, &s, th);
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    for it in 1..=500 {
-        iterations = it;
-        let mut damped = a;
-        for p in 0..3 {
-            damped[p][p] += lambda * a[p][p].max(1e-12);
-        }
-        let Some(delta) = solve3(damped, g) else {
-            lambda *= 10.0;
-            continue;
-        };
-        let trial = [th[0] + delta[0], th[1] + delta[1], th[2] + delta[2]];
-        let (c2, a2, g2) = if trial[2] > 0.0 {
-            se_normal_equations(&lx, &ly, &s, trial)
-        } else {
-            (f64::INFINITY, a, g)
-        };
-        if c2.is_finite() && c2 <= chi2 {
-            let converged =
-                chi2 - c2 <= 1e-12 * chi2.max(1e-300) && delta.iter().all(|d| d.abs() < 1e-10);
-            th = trial;
-            chi2 = c2;
-            a = a2;
-            g = g2;
-            lambda = (lambda / 10.0).max(1e-15);
-            if converged {
-                break;
-            }
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e15 {
-                break; // no downhill step any more: at the minimum to working precision
-            }
-        }
-    }
-    let cov = invert3(a).ok_or(StatsError::Degenerate(
-        "singular normal matrix: parameters not determined",
-    ))?;
-    if !(0..3).all(|p| cov[p][p].is_finite() && cov[p][p] >= 0.0) {
-        return Err(StatsError::Degenerate("covariance not positive"));
-    }
-    let p0 = th[0].exp();
-    let x0 = th[1].exp();
-    Ok(StretchedExponentialFit {
-        p0,
-        p0_error: p0 * cov[0][0].sqrt(),
-        x0,
-        x0_error: x0 * cov[1][1].sqrt(),
-        gamma: th[2],
-        gamma_error: cov[2][2].sqrt(),
+    let start = se_normal_equations(&lx, &ly, &s, th);
+    let (th, chi2, a, iterations) = levenberg_marquardt(
+        th,
+        start,
+        |t| se_normal_equations(&lx, &ly, &s, t),
+        |old, new| old - new <= 1e-12 * old.max(1e-300),
+        1e-10,
+    );
+    stretched_fit(
+        th,
+        a,
         chi2,
-        dof: points.len() - 3,
-        covariance: cov,
+        points.len() - 3,
         iterations,
-    })
+        "singular normal matrix: parameters not determined",
+    )
 }
 
 /// Gauss–Legendre nodes and weights on [−1, 1], 5 points (exact for polynomials of degree 9).
@@ -930,69 +974,28 @@ pub fn fit_stretched_exponential_histogram(
         .collect();
     let counts: Vec<f64> = histogram.bins.iter().map(|b| b.count as f64).collect();
     let norm = histogram.normalization as f64;
-    let mut th = [start.p0.ln(), start.x0.ln(), start.gamma];
-    let (mut dev, mut a, mut g) = se_poisson_equations(&nodes, &counts, norm, th);
+    let th = [start.p0.ln(), start.x0.ln(), start.gamma];
+    let (dev, a, g) = se_poisson_equations(&nodes, &counts, norm, th);
     if !dev.is_finite() {
         return Err(StatsError::Degenerate(
             "start values give no finite likelihood",
         ));
     }
-    let mut lambda = 1e-3;
-    let mut iterations = 0;
-    for it in 1..=500 {
-        iterations = it;
-        let mut damped = a;
-        for p in 0..3 {
-            damped[p][p] += lambda * a[p][p].max(1e-12);
-        }
-        let Some(delta) = solve3(damped, g) else {
-            lambda *= 10.0;
-            continue;
-        };
-        let trial = [th[0] + delta[0], th[1] + delta[1], th[2] + delta[2]];
-        let (d2, a2, g2) = if trial[2] > 0.0 {
-            se_poisson_equations(&nodes, &counts, norm, trial)
-        } else {
-            (f64::INFINITY, a, g)
-        };
-        if d2.is_finite() && d2 <= dev {
-            let converged =
-                dev - d2 <= 1e-12 * dev.max(1.0) && delta.iter().all(|d| d.abs() < 1e-9);
-            th = trial;
-            dev = d2;
-            a = a2;
-            g = g2;
-            lambda = (lambda / 10.0).max(1e-15);
-            if converged {
-                break;
-            }
-        } else {
-            lambda *= 10.0;
-            if lambda > 1e15 {
-                break;
-            }
-        }
-    }
-    let cov = invert3(a).ok_or(StatsError::Degenerate(
-        "singular Fisher matrix: parameters not determined",
-    ))?;
-    if !(0..3).all(|p| cov[p][p].is_finite() && cov[p][p] >= 0.0) {
-        return Err(StatsError::Degenerate("covariance not positive"));
-    }
-    let p0 = th[0].exp();
-    let x0 = th[1].exp();
-    Ok(StretchedExponentialFit {
-        p0,
-        p0_error: p0 * cov[0][0].sqrt(),
-        x0,
-        x0_error: x0 * cov[1][1].sqrt(),
-        gamma: th[2],
-        gamma_error: cov[2][2].sqrt(),
-        chi2: dev,
-        dof: histogram.bins.len().saturating_sub(3),
-        covariance: cov,
+    let (th, dev, a, iterations) = levenberg_marquardt(
+        th,
+        (dev, a, g),
+        |t| se_poisson_equations(&nodes, &counts, norm, t),
+        |old, new| old - new <= 1e-12 * old.max(1.0),
+        1e-9,
+    );
+    stretched_fit(
+        th,
+        a,
+        dev,
+        histogram.bins.len().saturating_sub(3),
         iterations,
-    })
+        "singular Fisher matrix: parameters not determined",
+    )
 }
 
 // ---------------------------------------------------------------------------------------------
