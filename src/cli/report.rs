@@ -11,6 +11,7 @@ use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
     fit_stretched_exponential_histogram, mean_duration_per_size, size_distribution, FlowCount,
+    ScaledPoint,
 };
 use magpile::{Config, PaperSet};
 
@@ -1221,51 +1222,33 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 .map(|b| (b.centre, b.density, b.density_error))
                 .collect()
         };
+        // Markers of one f: a distribution, or its collapse (the filled bins of each).
+        let markers = |points: Vec<(f64, f64, f64)>| Series {
+            label: format!("f = {f}"),
+            points,
+            color,
+            line: false,
+            markers: true,
+        };
+        let collapsed = |c: Vec<ScaledPoint>| -> Vec<(f64, f64, f64)> {
+            c.iter()
+                .filter(|p| p.count > 0)
+                .map(|p| (p.x, p.density, p.density_error))
+                .collect()
+        };
         if let Some(h) = &sh {
-            sizes_plot.series.push(Series {
-                label: format!("f = {f}"),
-                points: pts(h),
-                color,
-                line: false,
-                markers: true,
-            });
+            sizes_plot.series.push(markers(pts(h)));
             if f > 1.0 && f < 7.0 {
                 if let Ok(c) = collapse_sizes(h, f) {
-                    scaled_s.series.push(Series {
-                        label: format!("f = {f}"),
-                        points: c
-                            .iter()
-                            .filter(|p| p.count > 0)
-                            .map(|p| (p.x, p.density, p.density_error))
-                            .collect(),
-                        color,
-                        line: false,
-                        markers: true,
-                    });
+                    scaled_s.series.push(markers(collapsed(c)));
                 }
             }
         }
         if let Some(h) = &th {
-            dur_plot.series.push(Series {
-                label: format!("f = {f}"),
-                points: pts(h),
-                color,
-                line: false,
-                markers: true,
-            });
+            dur_plot.series.push(markers(pts(h)));
             if f > 7.0 && f < 25.0 + 1e-9 {
                 if let Ok(c) = collapse_durations(h, f) {
-                    scaled_t.series.push(Series {
-                        label: format!("f = {f}"),
-                        points: c
-                            .iter()
-                            .filter(|p| p.count > 0)
-                            .map(|p| (p.x, p.density, p.density_error))
-                            .collect(),
-                        color,
-                        line: false,
-                        markers: true,
-                    });
+                    scaled_t.series.push(markers(collapsed(c)));
                 }
             }
         }
