@@ -437,6 +437,14 @@ fn status_tells_the_state_of_each_run() {
     );
     make("timed_run", true, Some(format!("{}\n", std::process::id())));
     std::fs::write(sweep.join("timed_run/progress.txt"), &progress).unwrap();
+    // The progress file is ahead of the count series (flushed less often): its step is shown,
+    // and 4500 steps left at the same rate are 4518 s, 75.3 min.
+    make("ahead_run", true, Some(format!("{}\n", std::process::id())));
+    std::fs::write(
+        sweep.join("ahead_run/progress.txt"),
+        progress.replace("step = 1500", "step = 4500"),
+    )
+    .unwrap();
     make("old_progress_run", true, None);
     std::fs::write(sweep.join("old_progress_run/progress.txt"), &progress).unwrap();
     std::thread::sleep(std::time::Duration::from_millis(20));
@@ -467,6 +475,11 @@ fn status_tells_the_state_of_each_run() {
             "(step 1500 of 9000 (17 %)), 1 steps/s, about 2 h 5 min left",
         ),
         ("old_progress_run", "running, process"),
+        ("old_progress_run", "step 1500 of 9000"),
+        (
+            "ahead_run",
+            "(step 4500 of 9000 (50 %)), 1 steps/s, about 75 min left",
+        ),
         ("stopped_run", "resumes from its last checkpoint"),
         ("stale_run", "stale lock of process 4294967294"),
         ("restart_run", "no checkpoint: starts again"),

@@ -809,13 +809,14 @@ fn run_state(dir: &std::path::Path) -> String {
     let reached = std::fs::read_to_string(dir.join("counts.csv"))
         .ok()
         .and_then(|t| t.lines().last()?.split(',').next()?.parse::<u64>().ok());
-    let progress = match (reached, total) {
+    let progress_at = |reached: Option<u64>| match (reached, total) {
         (Some(r), Some(t)) if t > 0 => {
             format!("step {r} of {t} ({:.0} %)", 100.0 * r as f64 / t as f64)
         }
         (Some(r), _) => format!("step {r}"),
         _ => "no steps recorded".into(),
     };
+    let progress = progress_at(reached);
     if dir.join("summary.json").exists() {
         let wall = std::fs::read_to_string(dir.join("summary.json"))
             .ok()
@@ -838,7 +839,11 @@ fn run_state(dir: &std::path::Path) -> String {
         .map_or("?".to_string(), |p| p.to_string());
     match (lock, checkpoint) {
         (Some(text), _) if lock_holder_alive(&text) => match time_left(dir) {
-            Some(left) => format!("running, process {holder} ({progress}), {left}"),
+            // The progress file is rewritten more often than the count series is flushed.
+            Some((step, left)) => format!(
+                "running, process {holder} ({}), {left}",
+                progress_at(reached.max(Some(step)))
+            ),
             None => format!("running, process {holder} ({progress})"),
         },
         (Some(_), true) => format!(
@@ -1472,10 +1477,10 @@ fn write_progress_file(
         .map_err(|e| Failure::Run(format!("cannot write {}: {e}", tmp.display())))
 }
 
-/// What a running process's `progress.txt` says, for `status`: the time left in words, or
-/// None when the file is missing, unreadable, or older than the lock (left by an earlier
-/// process).
-fn time_left(dir: &std::path::Path) -> Option<String> {
+/// What a running process's `progress.txt` says, for `status`: the step it reached and the
+/// time left in words, or None when the file is missing, unreadable, or older than the lock
+/// (left by an earlier process).
+fn time_left(dir: &std::path::Path) -> Option<(u64, String)> {
     let path = dir.join(PROGRESS_FILE);
     let modified = |p: std::path::PathBuf| std::fs::metadata(p).ok()?.modified().ok();
     if modified(path.clone())? < modified(dir.join("lock"))? {
@@ -1513,7 +1518,10 @@ fn time_left(dir: &std::path::Path) -> Option<String> {
         let minutes = (left / 60.0).floor() as u64;
         format!("{} h {} min", minutes / 60, minutes % 60)
     };
-    Some(format!("{rate:.0} steps/s, about {words} left"))
+    Some((
+        step as u64,
+        format!("{rate:.0} steps/s, about {words} left"),
+    ))
 }
 
 /// A snapshot from any code: disks (surface particles black, frozen grey, others blue) and the
