@@ -294,30 +294,55 @@ fn load_runs(dir: &Path) -> Vec<Run> {
     runs
 }
 
-/// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending) first falls through 0.75,
-/// halfway from s ∝ τ (slope 1) to s ∝ τ² (slope ½), linearly interpolated between the two
-/// bracketing f; or why there is none.
-fn transition_by_slope(slopes: &[(f64, f64)]) -> (String, Option<(f64, f64)>) {
-    const HALFWAY: f64 = 0.75;
-    for w in slopes.windows(2) {
+/// Slope of ⟨τ⟩(s) halfway from s ∝ τ (slope 1) to s ∝ τ² (slope ½).
+const HALFWAY_SLOPE: f64 = 0.75;
+
+/// Where a piecewise-linear curve through (f, value) points (ascending f) first falls through
+/// `level`: the interpolated f and the two bracketing f.
+fn first_crossing(points: &[(f64, f64)], level: f64) -> Option<(f64, (f64, f64))> {
+    points.windows(2).find_map(|w| {
         let ((f1, s1), (f2, s2)) = (w[0], w[1]);
-        if s1 >= HALFWAY && s2 < HALFWAY {
-            let fc = f1 + (f2 - f1) * (s1 - HALFWAY) / (s1 - s2);
-            return (
-                format!(
-                    "≈ {fc:.1}: the slope falls through 0.75 (halfway from s ∝ τ to s ∝ τ²) \
-                     between f = {f1} ({s1:.2}) and f = {f2} ({s2:.2}), linear interpolation"
-                ),
-                Some((f1, f2)),
-            );
-        }
+        (s1 >= level && s2 < level).then(|| (f1 + (f2 - f1) * (s1 - level) / (s1 - s2), (f1, f2)))
+    })
+}
+
+/// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending: (f, slope, its error)) first
+/// falls through 0.75, halfway from s ∝ τ (slope 1) to s ∝ τ² (slope ½), linearly interpolated
+/// between the two bracketing f, with the range where the slope's ±1σ band crosses it (the
+/// lower band crosses first), which it also returns; or why there is none.
+fn transition_by_slope(slopes: &[(f64, f64, f64)]) -> (String, Option<(f64, f64)>) {
+    let band = |sign: f64| -> Vec<(f64, f64)> {
+        slopes
+            .iter()
+            .map(|&(f, v, e)| (f, v + sign * if e.is_finite() { e } else { 0.0 }))
+            .collect()
+    };
+    if let Some((fc, (f1, f2))) = first_crossing(&band(0.0), HALFWAY_SLOPE) {
+        let s_at = |f: f64| slopes.iter().find(|p| p.0 == f).map_or(f64::NAN, |p| p.1);
+        // The ±1σ range (the lower band crosses first); a band that does not cross within the
+        // runs extends it beyond their ends.
+        let lo = first_crossing(&band(-1.0), HALFWAY_SLOPE).map(|c| c.0);
+        let hi = first_crossing(&band(1.0), HALFWAY_SLOPE).map(|c| c.0);
+        let words = |v: Option<f64>, beyond: &str| v.map_or(beyond.into(), |v| format!("{v:.1}"));
+        return (
+            format!(
+                "≈ {fc:.1} (±1σ of the slopes: {}–{}): the slope falls through 0.75 (halfway \
+                 from s ∝ τ to s ∝ τ²) between f = {f1} ({:.2}) and f = {f2} ({:.2}), linear \
+                 interpolation",
+                words(lo, "below the smallest f run"),
+                words(hi, "above the largest f run"),
+                s_at(f1),
+                s_at(f2)
+            ),
+            Some((lo.unwrap_or(f64::NEG_INFINITY), hi.unwrap_or(f64::INFINITY))),
+        );
     }
     let text = match (slopes.first(), slopes.last()) {
-        (Some(&(_, first)), Some(&(f_last, last))) if last >= HALFWAY => format!(
+        (Some(&(_, first, _)), Some(&(f_last, last, _))) if last >= HALFWAY_SLOPE => format!(
             "above the largest f run: the slope never falls through 0.75 (halfway from s ∝ τ to \
              s ∝ τ²); it goes from {first:.2} to {last:.2} at f = {f_last}"
         ),
-        (Some(&(f0, first)), _) if first < HALFWAY => {
+        (Some(&(f0, first, _)), _) if first < HALFWAY_SLOPE => {
             format!("below the smallest f run: the slope is already {first:.2} at f = {f0}")
         }
         _ => "n/a (no slope)".into(),
@@ -325,14 +350,46 @@ fn transition_by_slope(slopes: &[(f64, f64)]) -> (String, Option<(f64, f64)>) {
     (text, None)
 }
 
-/// Whether the paper's f_c ≈ 7 lies in the bracket [f1, f2] where a transition estimate
-/// found the change; "no" when there is none although the runs span f = 7.
-fn fc_verdict(bracket: Option<(f64, f64)>, f_span: (f64, f64)) -> &'static str {
-    match bracket {
-        Some((f1, f2)) if f1 <= 7.0 && 7.0 <= f2 => "yes (f = 7 lies between the two f)",
-        Some(_) => "no",
-        None if f_span.0 <= 7.0 && 7.0 <= f_span.1 => "no",
-        None => "n/a (the runs do not span f = 7)",
+/// Where s ∝ τ ends: the first f whose ⟨τ⟩(s) slope lies more than 3 combined σ below the
+/// slope at the smallest f run (the granular regime's s ∝ τ), bracketed by the f before it; or
+/// why there is none. (The paper's f_c separates s ∝ τ below from s ∝ τ² above; this reads it
+/// as the end of the first, the halfway crossing as the middle of the change.)
+fn transition_onset_by_slope(slopes: &[(f64, f64, f64)]) -> (String, Option<(f64, f64)>) {
+    let Some(&(f0, s0, e0)) = slopes.first() else {
+        return ("n/a (no slope)".into(), None);
+    };
+    let e0 = if e0.is_finite() { e0 } else { 0.0 };
+    for w in slopes.windows(2) {
+        let ((f1, s1, _), (f2, s2, e2)) = (w[0], w[1]);
+        let e2 = if e2.is_finite() { e2 } else { 0.0 };
+        let sigma = (e0 * e0 + e2 * e2).sqrt();
+        if s2 < s0 - 3.0 * sigma {
+            return (
+                format!(
+                    "between f = {f1} and {f2}: the slope {s2:.2} ± {e2:.2} at f = {f2} is the \
+                     first more than 3σ below its {s0:.2} ± {e0:.2} at f = {f0} (at f = {f1}: \
+                     {s1:.2})"
+                ),
+                Some((f1, f2)),
+            );
+        }
+    }
+    (
+        format!(
+            "above the largest f run: no slope lies 3σ below its {s0:.2} ± {e0:.2} at f = {f0}"
+        ),
+        None,
+    )
+}
+
+/// The verdict on f_c ≈ 7 from the range (f1, f2) a reading puts it in (`within` says what the
+/// range is, for the "yes"), or from the span of the runs when it gives none.
+fn fc_verdict(range: Option<(f64, f64)>, f_span: (f64, f64), within: &str) -> String {
+    match range {
+        Some((f1, f2)) if f1 <= 7.0 && 7.0 <= f2 => format!("yes (f = 7 lies {within})"),
+        Some(_) => "no".into(),
+        None if f_span.0 <= 7.0 && 7.0 <= f_span.1 => "no".into(),
+        None => "n/a (the runs do not span f = 7)".into(),
     }
 }
 
@@ -1136,7 +1193,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let mut duration_gamma0 = None;
     let mut duration_tail_gamma0 = None;
     // Per f (ascending): the log-log slope of ⟨τ⟩(s) and the size fit's γ, for f_c below.
-    let mut slopes: Vec<(f64, f64)> = Vec::new();
+    let mut slopes: Vec<(f64, f64, f64)> = Vec::new();
     let mut size_gammas: Vec<(f64, f64, f64)> = Vec::new();
     for (k, (fk, av)) in by_force.iter().enumerate() {
         let f = *fk as f64 / 1000.0;
@@ -1189,8 +1246,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 .as_ref()
                 .map(|x| (x.gamma, x.gamma_error, x.chi2 / x.dof.max(1) as f64));
         }
-        if let Some((slope, _)) = exponent {
-            slopes.push((f, slope));
+        if let Some((slope, error)) = exponent {
+            slopes.push((f, slope, error));
         }
         if let Some(x) = &sfit {
             size_gammas.push((f, x.gamma, x.gamma_error));
@@ -1406,11 +1463,18 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             v.last().map_or(f64::NAN, |p| p.0),
         )
     };
-    let (text, bracket) = transition_by_slope(&slopes);
+    let slope_fs: Vec<(f64, f64)> = slopes.iter().map(|p| (p.0, p.1)).collect();
+    let (text, range) = transition_by_slope(&slopes);
     let _ = writeln!(
         md,
-        "| regime transition f_c, from ⟨τ⟩(s) | ≈ 7 (s ∝ τ below, s ∝ τ² above) | {text} | {} |",
-        fc_verdict(bracket, span(&slopes))
+        "| regime transition f_c, from ⟨τ⟩(s), halfway | ≈ 7 (s ∝ τ below, s ∝ τ² above) | {text} | {} |",
+        fc_verdict(range, span(&slope_fs), "within the ±1σ range")
+    );
+    let (text, bracket) = transition_onset_by_slope(&slopes);
+    let _ = writeln!(
+        md,
+        "| regime transition f_c, from ⟨τ⟩(s), where s ∝ τ ends | ≈ 7 | {text} | {} |",
+        fc_verdict(bracket, span(&slope_fs), "between the two f")
     );
     let (text, bracket) = transition_by_size_gamma(&size_gammas);
     let _ = writeln!(
@@ -1418,7 +1482,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "| regime transition f_c, from the form of P(s) | (a characteristic size below f_c) | {text} | {} |",
         fc_verdict(
             bracket,
-            span(&size_gammas.iter().map(|g| (g.0, g.1)).collect::<Vec<_>>())
+            span(&size_gammas.iter().map(|g| (g.0, g.1)).collect::<Vec<_>>()),
+            "between the two f"
         )
     );
     for (name, plot) in [
@@ -1441,17 +1506,78 @@ mod tests {
     #[test]
     fn the_slope_transition_is_interpolated_where_it_crosses_halfway() {
         // 1.0 at f = 6, 0.5 at f = 10: halfway (0.75) at f = 8 exactly.
-        let (text, bracket) = transition_by_slope(&[(2.0, 1.1), (6.0, 1.0), (10.0, 0.5)]);
-        assert!(text.starts_with("≈ 8.0:"), "{text}");
-        assert_eq!(bracket, Some((6.0, 10.0)));
-        assert!(fc_verdict(bracket, (2.0, 10.0)).starts_with("yes"));
-        let (text, bracket) = transition_by_slope(&[(0.0, 1.0), (25.0, 0.8)]);
+        // 1.0 ± 0.05 at f = 6, 0.5 ± 0.05 at f = 10: halfway (0.75) at f = 8 exactly; the
+        // lower band (0.95 → 0.45) crosses at 6 + 4·0.2/0.5 = 7.6, the upper (1.05 → 0.55) at
+        // 6 + 4·0.3/0.5 = 8.4.
+        let (text, bracket) =
+            transition_by_slope(&[(2.0, 1.1, 0.05), (6.0, 1.0, 0.05), (10.0, 0.5, 0.05)]);
+        assert!(
+            text.starts_with("≈ 8.0 (±1σ of the slopes: 7.6–8.4):"),
+            "{text}"
+        );
+        assert!(
+            text.contains("between f = 6 (1.00) and f = 10 (0.50)"),
+            "{text}"
+        );
+        let (lo, hi) = bracket.unwrap();
+        assert!(
+            (lo - 7.6).abs() < 1e-12 && (hi - 8.4).abs() < 1e-12,
+            "{lo} {hi}"
+        );
+        // f = 7 is outside 7.6–8.4, although between the bracketing f = 6 and 10.
+        assert_eq!(fc_verdict(bracket, (2.0, 10.0), "within"), "no");
+        // With errors of 0.2 the lower band (0.8 → 0.3) crosses at 6 + 4·0.05/0.5 = 6.4, the
+        // upper (1.2 → 0.7) at 6 + 4·0.45/0.5 = 9.6: the range holds f = 7.
+        let (text, range) =
+            transition_by_slope(&[(2.0, 1.1, 0.2), (6.0, 1.0, 0.2), (10.0, 0.5, 0.2)]);
+        assert!(
+            text.starts_with("≈ 8.0 (±1σ of the slopes: 6.4–9.6):"),
+            "{text}"
+        );
+        assert_eq!(
+            fc_verdict(range, (2.0, 10.0), "within"),
+            "yes (f = 7 lies within)"
+        );
+        // An upper band that never crosses (1.3 → 0.8): the range is open above.
+        let (text, range) = transition_by_slope(&[(6.0, 1.0, 0.3), (10.0, 0.5, 0.3)]);
+        assert!(text.contains("–above the largest f run)"), "{text}");
+        assert_eq!(range.unwrap().1, f64::INFINITY);
+        let (text, bracket) = transition_by_slope(&[(0.0, 1.0, 0.0), (25.0, 0.8, 0.0)]);
         assert!(text.starts_with("above the largest f run"), "{text}");
-        assert_eq!(fc_verdict(bracket, (0.0, 25.0)), "no");
-        assert!(fc_verdict(bracket, (0.0, 6.0)).starts_with("n/a"));
-        let (text, _) = transition_by_slope(&[(0.0, 0.6), (25.0, 0.5)]);
+        assert_eq!(fc_verdict(bracket, (0.0, 25.0), "within"), "no");
+        assert!(fc_verdict(bracket, (0.0, 6.0), "within").starts_with("n/a"));
+        let (text, _) = transition_by_slope(&[(0.0, 0.6, 0.0), (25.0, 0.5, 0.0)]);
         assert!(text.starts_with("below the smallest f run"), "{text}");
         assert_eq!(transition_by_slope(&[]).0, "n/a (no slope)");
+    }
+
+    #[test]
+    fn the_end_of_s_proportional_to_tau_is_the_first_slope_3_sigma_below_f_0s() {
+        // The study's slopes: 1.02 ± 0.02 at f = 0; 1.21 at f = 2 lies above (not a
+        // departure downwards); 1.03 at f = 6 within; 0.81 ± 0.03 at f = 8 lies
+        // (1.02 − 0.81)/√(0.02² + 0.03²) = 5.8σ below: the end lies between f = 6 and 8.
+        let slopes = [
+            (0.0, 1.02, 0.02),
+            (2.0, 1.21, 0.04),
+            (6.0, 1.03, 0.02),
+            (8.0, 0.81, 0.03),
+            (18.0, 0.55, 0.02),
+        ];
+        let (text, bracket) = transition_onset_by_slope(&slopes);
+        assert_eq!(bracket, Some((6.0, 8.0)), "{text}");
+        assert!(
+            text.starts_with("between f = 6 and 8: the slope 0.81 ± 0.03 at f = 8"),
+            "{text}"
+        );
+        assert_eq!(
+            fc_verdict(bracket, (0.0, 18.0), "between the two f"),
+            "yes (f = 7 lies between the two f)"
+        );
+        // 0.95 ± 0.02 is 2.5σ below 1.02 ± 0.02 (σ = 0.028): not yet a departure.
+        let (text, bracket) = transition_onset_by_slope(&[(0.0, 1.02, 0.02), (25.0, 0.95, 0.02)]);
+        assert_eq!(bracket, None);
+        assert!(text.starts_with("above the largest f run"), "{text}");
+        assert_eq!(transition_onset_by_slope(&[]).0, "n/a (no slope)");
     }
 
     #[test]
@@ -1662,7 +1788,7 @@ mod tests {
         ]);
         assert!(text.starts_with("between f = 8 and f = 10"), "{text}");
         // f = 7 is not between 8 and 10.
-        assert_eq!(fc_verdict(bracket, (4.0, 10.0)), "no");
+        assert_eq!(fc_verdict(bracket, (4.0, 10.0), "between the two f"), "no");
         assert!(transition_by_size_gamma(&[(0.0, 0.3, e), (2.0, 1.0, e)])
             .0
             .contains("never drops"));
