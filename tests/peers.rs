@@ -21,8 +21,19 @@ fn build_and_run(name: &str) -> String {
 
 /// As [`build_and_run`], with extra arguments after the reference directory.
 fn build_and_run_with(name: &str, args: &[&str]) -> String {
+    build_and_run_as(name, name, args)
+}
+
+/// As [`build_and_run_with`], the program built as `exe_name`: tests that run one program side
+/// by side each build their own copy, so that none links over another's running executable.
+fn build_and_run_as(name: &str, exe_name: &str, args: &[&str]) -> String {
     let source = format!("ctests/peers/{name}.c");
-    let exe = build_c(name, &[&source], false, &["-std=c99", "-Wall", "-Werror"]);
+    let exe = build_c(
+        exe_name,
+        &[&source],
+        false,
+        &["-std=c99", "-Wall", "-Werror"],
+    );
     let mut run = Command::new(&exe);
     run.arg(root().join("ctests/peers/reference")).args(args);
     let out = run_checked(run, name);
@@ -92,24 +103,31 @@ fn angle_of_repose(disks: &[magpile::measure::Disk]) -> f64 {
     .angle_deg
 }
 
-/// The pile (benchmark 4), set (a) at f = 0, against LAMMPS, YADE and LIGGGHTS: six magpile
-/// seeds of 1000 insertions (3 M steps each, ≈ 1 min of CPU per seed in a release build), the
-/// cheapest pile case and the one every peer ran, so it runs by default. Besides the C
-/// program's checks, the angle of repose of the final snapshots (magpile's seeds and the peers'
-/// runs) is measured with magpile's own analysis and printed; YADE's and LIGGGHTS's are checked
-/// one-sided (steeper, flatter).
+/// The pile (benchmark 4) at f = 0, set (a) (fired grains) and set (b) (gentle insertion),
+/// against LAMMPS, YADE and LIGGGHTS: six magpile seeds of 1000 insertions each (3 M steps,
+/// ≈ 1 min of CPU per seed in a release build), the cases every peer ran, so they run by
+/// default, one test per set so that the two run side by side. Besides the C program's checks,
+/// the angle of repose of the final snapshots (magpile's seeds and the peers' runs) is measured
+/// with magpile's own analysis and printed; YADE's and LIGGGHTS's are checked one-sided
+/// (steeper, flatter).
 #[test]
 fn pile_of_set_a_at_f_0_matches_the_peers() {
     check_pile_cases(&[("a", "0")]);
 }
 
-/// The other pile cases of benchmark 4: set (b) at f = 0 (LAMMPS, YADE, LIGGGHTS) and set (a)
-/// at f = 6 (LAMMPS with its dipole torque removed; the dipoles make magpile's seeds ≈ 10 min
-/// of CPU), so not run by default: `cargo test --release --test peers -- --ignored`.
+/// See [`pile_of_set_a_at_f_0_matches_the_peers`].
+#[test]
+fn pile_of_set_b_at_f_0_matches_the_peers() {
+    check_pile_cases(&[("b", "0")]);
+}
+
+/// The pile of set (a) at f = 6 (benchmark 5: LAMMPS with its dipole torque removed; 600
+/// insertions): the dipoles make magpile's seeds several minutes of CPU each, so not run by
+/// default: `cargo test --release --test peers -- --ignored`.
 #[test]
 #[ignore]
-fn pile_of_set_b_and_at_f_6_match_the_peers() {
-    check_pile_cases(&[("b", "0"), ("a", "6")]);
+fn pile_at_f_6_matches_lammps() {
+    check_pile_cases(&[("a", "6")]);
 }
 
 /// Runs `peer_pile` with six magpile seeds for each (set, f) case and checks the angles of
@@ -128,7 +146,9 @@ fn check_pile_cases(cases: &[(&str, &str)]) {
         };
         let prefix = dir.join(format!("pile_{set}{fsuffix}_magpile"));
         let args = ["6", prefix.to_str().unwrap(), set, f];
-        let out = match std::panic::catch_unwind(|| build_and_run_with("peer_pile", &args)) {
+        let exe_name = format!("peer_pile_{set}{fsuffix}");
+        let out = match std::panic::catch_unwind(|| build_and_run_as("peer_pile", &exe_name, &args))
+        {
             Ok(out) if out.contains("peer_pile: all checks passed") => out,
             _ => {
                 failed.push(format!("set ({set}) f = {f}"));
