@@ -27,7 +27,10 @@
  *   usage: peer_pile <reference dir> [seeds (default 3)] [snapshot file prefix or -] [a|b] [f]
  *
  * With a prefix, each seed's final state is written to <prefix>_<seed>.txt as "x y r" lines
- * (m), the format of reference/pile_a_<peer>*_final.txt, for the angle-of-repose analysis. */
+ * (m), the format of reference/pile_a_<peer>*_final.txt, for the angle-of-repose analysis, and
+ * its counts after every insertion to <prefix>_<seed>_series.txt (step, grains in the system,
+ * frozen, outflow total: the columns of the peers' _series.txt files), for the grains in the
+ * system versus time in ctests/peers/report.py. */
 #include "check.h"
 #include "peer_ref.h"
 
@@ -126,11 +129,29 @@ int main(int argc, char **argv) {
         OK(magpile_sim_step(sim, 1));
         mq[s][3] = -1;
         uint64_t n = 0, frozen = 0, out = 0;
+        FILE *series = NULL;
+        if (prefix) {
+            char path[1024];
+            snprintf(path, sizeof path, "%s_%d_series.txt", prefix, s + 1);
+            series = fopen(path, "w");
+            CHECK(series != NULL);
+            if (series)
+                fprintf(series, "# magpile seed %d, set (%c), f = %g\n"
+                                "# columns: step grains_in_system frozen outflow_total\n",
+                        s + 1, set, force_ratio);
+        }
         for (long k = 0; k < insertions; k++) {
             OK(magpile_sim_step(sim, 3000));
             OK(magpile_sim_get_outflow_total(sim, &out));
             if (out > 0 && mq[s][3] < 0) mq[s][3] = (double)(k + 1);
+            if (series) {
+                OK(magpile_sim_get_particle_count(sim, &n));
+                OK(magpile_sim_get_frozen_count(sim, &frozen));
+                fprintf(series, "%ld %llu %llu %llu\n", 1 + 3000 * (k + 1), (unsigned long long)n,
+                        (unsigned long long)frozen, (unsigned long long)out);
+            }
         }
+        if (series) CHECK(fclose(series) == 0);
         OK(magpile_sim_get_particle_count(sim, &n));
         OK(magpile_sim_get_frozen_count(sim, &frozen));
         mq[s][0] = (double)n;

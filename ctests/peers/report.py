@@ -117,6 +117,68 @@ def case_force_ratio(path):
     return m.group(1) if m else "0"
 
 
+def read_series(path):
+    """(insertion, grains in the system, outflow total) rows of a `_series.txt` file (the peers'
+    or peer_pile's: columns step grains_in_system frozen outflow_total, one row per insertion)."""
+    rows = []
+    for line in open(path):
+        if line.startswith("#") or not line.strip():
+            continue
+        v = line.split()
+        rows.append((len(rows) + 1, int(float(v[1])), int(float(v[3]))))
+    return rows
+
+
+def outflow_rate(rows, interval_s):
+    """Grains leaving per second over the last third of the insertions (after the pile is built:
+    the first outflow comes after about half of a 1000-insertion run)."""
+    if len(rows) < 3:
+        return float("nan")
+    a, b = rows[2 * len(rows) // 3 - 1], rows[-1]
+    return (b[2] - a[2]) / ((b[0] - a[0]) * interval_s)
+
+
+COLORS = {"lammps-gs": "#d62728", "lammps": "#ff7f0e", "yade": "#2ca02c", "liggghts": "#1f77b4"}
+
+
+def series_svg(path, title, magpile, peers):
+    """A line chart of the grains in the system against the insertions: magpile's seeds thin
+    grey, each peer run in its colour (several draws of one peer share it)."""
+    W, H, L, R, T, B = 640, 360, 60, 150, 30, 45
+    curves = [(rows, "#999999", 1.0) for rows in magpile] + \
+             [(rows, COLORS.get(peer, "#000000"), 2.0) for peer, rows in peers]
+    xmax = max((r[-1][0] for r, _, _ in curves if r), default=1)
+    ymax = max((max(v[1] for v in r) for r, _, _ in curves if r), default=1)
+    ymax = ((ymax // 100) + 1) * 100
+    sx = lambda x: L + (W - L - R) * x / xmax
+    sy = lambda y: H - B - (H - T - B) * y / ymax
+    out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-family="sans-serif" font-size="12">',
+           f'<rect width="{W}" height="{H}" fill="white"/>',
+           f'<text x="{L}" y="18" font-size="14">{title}</text>',
+           f'<line x1="{L}" y1="{H - B}" x2="{W - R}" y2="{H - B}" stroke="black"/>',
+           f'<line x1="{L}" y1="{T}" x2="{L}" y2="{H - B}" stroke="black"/>']
+    for k in range(0, 6):
+        x = xmax * k / 5
+        out.append(f'<text x="{sx(x):.1f}" y="{H - B + 16}" text-anchor="middle">{x:.0f}</text>')
+        y = ymax * k / 5
+        out.append(f'<text x="{L - 6}" y="{sy(y) + 4:.1f}" text-anchor="end">{y:.0f}</text>')
+    out.append(f'<text x="{(L + W - R) / 2}" y="{H - 8}" text-anchor="middle">insertions</text>')
+    out.append(f'<text x="14" y="{(T + H - B) / 2}" transform="rotate(-90 14 {(T + H - B) / 2})" '
+               'text-anchor="middle">grains in the system</text>')
+    for rows, color, width in curves:
+        pts = " ".join(f"{sx(i):.1f},{sy(n):.1f}" for i, n, _ in rows)
+        out.append(f'<polyline fill="none" stroke="{color}" stroke-width="{width}" points="{pts}"/>')
+    legend = [("magpile seeds", "#999999")] + [(p, COLORS.get(p, "#000000"))
+                                               for p in dict.fromkeys(p for p, _ in peers)]
+    for k, (label, color) in enumerate(legend):
+        y = T + 10 + 18 * k
+        out.append(f'<line x1="{W - R + 10}" y1="{y}" x2="{W - R + 30}" y2="{y}" stroke="{color}" stroke-width="2"/>')
+        out.append(f'<text x="{W - R + 36}" y="{y + 4}">{label}</text>')
+    out.append("</svg>")
+    with open(path, "w") as f:
+        f.write("\n".join(out) + "\n")
+
+
 def block(text):
     return "```\n" + text + "\n```\n"
 
@@ -263,6 +325,46 @@ def main():
         for r in rows:
             md.append("| " + " | ".join(r) + " |")
         md.append("")
+        # The grains in the system against time, and the outflow rate, for every pile case.
+        os.makedirs(fig_dir, exist_ok=True)
+        md.append("## 4. Grains in the system versus time, and the outflow rate\n")
+        md.append("The count after every insertion (one per 3000 steps, 15 ms) of magpile's seeds "
+                  "(`peer_pile`'s runs above) and of every peer run (each draw its own line); the "
+                  "outflow rate is the grains that left per second over the last third of the "
+                  "insertions, when every code's pile is built and flows (magpile: mean ± sd of "
+                  "the seeds; a peer: the mean of its draws, each draw in brackets). Not a check: "
+                  "`peer_pile` compares the end values.\n")
+        md.append("| set | f | code / case | runs | outflow rate (grains/s) |")
+        md.append("|---|---:|---|---:|---|")
+        drawn = []
+        for pile_set, f in PILE_CASES:
+            fs = "" if f == "0" else f"-f{f}"
+            mags = [read_series(p) for p in sorted(glob.glob(
+                os.path.join(snaps, f"pile_{pile_set}{fs}_magpile_*_series.txt")))]
+            refs = sorted(p for p in glob.glob(os.path.join(REF, f"pile_{pile_set}_*_series.txt"))
+                          if case_force_ratio(p) == f and "-rm" not in os.path.basename(p))
+            if not mags or not refs:
+                continue
+            interval_s = 3000 * 5e-6
+            peers = []
+            for p in refs:
+                case = os.path.basename(p)[len(f"pile_{pile_set}_"):-len("_series.txt")]
+                peer = re.sub(r"(-f[0-9.]+)?(_draw[0-9]+)?$", "", case)
+                peers.append((peer, read_series(p)))
+            rates = [outflow_rate(r, interval_s) for r in mags]
+            md.append(f"| ({pile_set}) | {f} | magpile | {len(rates)} | "
+                      f"{statistics.mean(rates):.1f} ± {statistics.stdev(rates):.1f} |")
+            for peer in dict.fromkeys(p for p, _ in peers):
+                rs = [outflow_rate(r, interval_s) for q, r in peers if q == peer]
+                each = f" ({', '.join(f'{x:.1f}' for x in rs)})" if len(rs) > 1 else ""
+                md.append(f"| ({pile_set}) | {f} | {peer} | {len(rs)} | {statistics.mean(rs):.1f}{each} |")
+            svg = os.path.join(fig_dir, f"counts_{pile_set}{fs}.svg")
+            series_svg(svg, f"set ({pile_set}), f = {f}: grains in the system", mags, peers)
+            drawn.append((pile_set, f, svg))
+        md.append("")
+        for pile_set, f, svg in drawn:
+            rel = os.path.relpath(svg, os.path.dirname(out_path))
+            md.append(f"![set ({pile_set}), f = {f}]({rel})\n")
         # Pictures: set (a), f = 0, draw 1 of every code, and magpile's seed 1.
         os.makedirs(fig_dir, exist_ok=True)
         md.append("## 4. The set (a), f = 0 pile of every code\n")
