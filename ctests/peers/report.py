@@ -291,7 +291,9 @@ def main():
         rows = []
         for pile_set, f in PILE_CASES:
             fs = "" if f == "0" else f"-f{f}"
-            mags = sorted(glob.glob(os.path.join(snaps, f"pile_{pile_set}{fs}_magpile_*.txt")))
+            # The snapshots "<prefix>_<seed>.txt", not the count series "<prefix>_<seed>_series.txt".
+            mags = sorted(p for p in glob.glob(os.path.join(snaps, f"pile_{pile_set}{fs}_magpile_*.txt"))
+                          if not p.endswith("_series.txt"))
             refs = sorted(p for p in glob.glob(os.path.join(REF, f"pile_{pile_set}_*_final.txt"))
                           if case_force_ratio(p) == f)
             if not refs:
