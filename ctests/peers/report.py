@@ -111,6 +111,11 @@ def surface(exe, snapshot, bottom_length, svg=None):
     return s["angle_deg"], s["roughness_d"], grains
 
 
+def case_suffix(f):
+    """The file-name part of a pile case's force ratio: "" at f = 0, "-f<f>" above."""
+    return "" if f == "0" else f"-f{f}"
+
+
 def case_force_ratio(path):
     """The f of a pile reference file from its name (pile_<set>_<case>[-f<f>][-rm<N>]...)."""
     m = re.search(r"-f([0-9.]+)", os.path.basename(path))
@@ -251,7 +256,7 @@ def main():
         runs.append(("peer_dipoles", ()))
     if "pile" in only:
         for pile_set, f in PILE_CASES:
-            fs = "" if f == "0" else f"-f{f}"
+            fs = case_suffix(f)
             runs.append(("peer_pile", (str(a.seeds), os.path.join(snaps, f"pile_{pile_set}{fs}_magpile"),
                                        pile_set, f)))
     if "avalanches" in only:
@@ -278,7 +283,7 @@ def main():
                 "forces compared statistically.")
     if "pile" in only:
         for pile_set, f in PILE_CASES:
-            fs = "" if f == "0" else f"-f{f}"
+            fs = case_suffix(f)
             section(f"4. The paper's pile, set ({pile_set}), f = {f}", "peer_pile",
                     [str(a.seeds), os.path.join(snaps, f"pile_{pile_set}{fs}_magpile"), pile_set, f],
                     "Grains in the system, frozen on the bottom, outflow and first outflow after "
@@ -290,7 +295,7 @@ def main():
         # The angle of repose and roughness of every final snapshot, by magpile's analysis.
         rows = []
         for pile_set, f in PILE_CASES:
-            fs = "" if f == "0" else f"-f{f}"
+            fs = case_suffix(f)
             # The snapshots "<prefix>_<seed>.txt", not the count series "<prefix>_<seed>_series.txt".
             mags = sorted(p for p in glob.glob(os.path.join(snaps, f"pile_{pile_set}{fs}_magpile_*.txt"))
                           if not p.endswith("_series.txt"))
@@ -340,7 +345,7 @@ def main():
         md.append("|---|---:|---|---:|---|")
         drawn = []
         for pile_set, f in PILE_CASES:
-            fs = "" if f == "0" else f"-f{f}"
+            fs = case_suffix(f)
             mags = [read_series(p) for p in sorted(glob.glob(
                 os.path.join(snaps, f"pile_{pile_set}{fs}_magpile_*_series.txt")))]
             refs = sorted(p for p in glob.glob(os.path.join(REF, f"pile_{pile_set}_*_series.txt"))
@@ -368,7 +373,6 @@ def main():
             rel = os.path.relpath(svg, os.path.dirname(out_path))
             md.append(f"![set ({pile_set}), f = {f}]({rel})\n")
         # Pictures: set (a), f = 0, draw 1 of every code, and magpile's seed 1.
-        os.makedirs(fig_dir, exist_ok=True)
         md.append("## 4. The set (a), f = 0 pile of every code\n")
         md.append("After 1000 insertions; `magpile surface --svg` draws each (surface grains "
                   "black; no frozen flags in the peers' files, so no base is greyed in any).\n")
