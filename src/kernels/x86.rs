@@ -86,11 +86,20 @@ pub(super) unsafe fn dipole_pass_avx512(layout: &StripLayout, s: &mut DipoleScra
     super::subtract_own_sums(s, n);
 }
 
-/// The pass with AVX2: one group of 8 lanes as two halves of 4 (lanes 0–3, 4–7), each in
-/// 256-bit registers and done to its stores before the next, so that one half's values fit
-/// the 16 registers. A half is skipped when the group uses 4 lanes or fewer, or when none of
-/// its partners is within the cutoff: its lanes would add +0 to forces that start at +0 and are
-/// never −0, so the bits are the same.
+/// The pass with AVX2: one group of 8 lanes as two halves of 4 (lanes 0–3, 4–7) in 256-bit
+/// registers, in two phases per chunk of a grain's groups. Phase 1 computes every half's r²,
+/// lane mask and single-precision guess of 1/√r², and lists the halves that have a partner
+/// within the cutoff, by half. Phase 2 computes the forces of the listed halves, the first
+/// halves' list, then the second's. The guess's square root and division are the longest
+/// latency of a half; done apart from the rest, they overlap with other halves instead of
+/// stalling their own (−13 % on Zen 3, `benches/README.md`).
+///
+/// The bits are those of the portable pass. A half left out (the group uses 4 lanes or fewer,
+/// or none of its partners is within the cutoff) would add +0 to forces that start at +0 and
+/// are never −0. The lanes within the cutoff of one grain's halves are distinct sorted
+/// positions (its ranges lie in distinct strips), so the order of the halves changes no
+/// partner's sum; the grain's own sums keep the group order within each half, which is all
+/// that the positional sums need.
 ///
 /// # Safety
 /// The CPU must have AVX2 and FMA; every group of `layout` must lie within the scratch
@@ -124,6 +133,22 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
         t
     }
     static USED: [[i64; 8]; 9] = used_lanes();
+    // One half-group's values between the two phases.
+    #[derive(Clone, Copy)]
+    struct Half {
+        r2: __m256d,
+        keep: __m256d,
+        guess: __m128,
+        offset: usize,
+    }
+    const CHUNK: usize = 16;
+    let blank = Half {
+        r2: _mm256_setzero_pd(),
+        keep: _mm256_setzero_pd(),
+        guess: _mm_setzero_ps(),
+        offset: 0,
+    };
+    let mut halves = [[blank; CHUNK]; 2];
     for k in 0..n {
         let (xk, yk, qk) = (
             _mm256_set1_pd(*xs.add(k)),
@@ -132,41 +157,59 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
         );
         let mut sums = [_mm256_setzero_pd(); 4];
         let groups = layout.group_start()[k] as usize..layout.group_start()[k + 1] as usize;
-        for g in &layout.groups()[groups] {
-            let c = g.start as usize;
-            let used = USED[g.lanes as usize].as_ptr();
-            for h in 0..(1 + (g.lanes > 4) as usize) {
-                let o = c + 4 * h;
-                let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
-                let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
-                let dy2 = _mm256_mul_pd(dy, dy);
-                let r2 = _mm256_fmadd_pd(dx, dx, dy2);
-                let keep = _mm256_and_pd(
-                    _mm256_cmp_pd::<_CMP_LT_OQ>(r2, cut2v),
-                    _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i)),
-                );
-                // No partner of this half within the cutoff: it would add +0 everywhere.
-                if _mm256_movemask_pd(keep) == 0 {
-                    continue;
+        for chunk in layout.groups()[groups].chunks(CHUNK) {
+            // Phase 1: every half's r², lane mask and single-precision guess; the halves with
+            // a partner within the cutoff listed by half (0: lanes 0–3, 1: lanes 4–7).
+            let mut count = [0usize; 2];
+            for g in chunk {
+                let c = g.start as usize;
+                let used = USED[g.lanes as usize].as_ptr();
+                for h in 0..(1 + (g.lanes > 4) as usize) {
+                    let o = c + 4 * h;
+                    let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
+                    let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
+                    let r2 = _mm256_fmadd_pd(dx, dx, _mm256_mul_pd(dy, dy));
+                    let keep = _mm256_and_pd(
+                        _mm256_cmp_pd::<_CMP_LT_OQ>(r2, cut2v),
+                        _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i)),
+                    );
+                    let i = count[h];
+                    let e = &mut halves[h][i];
+                    e.r2 = r2;
+                    e.keep = keep;
+                    e.guess = _mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2)));
+                    e.offset = o;
+                    // No partner of this half within the cutoff: it would add +0 everywhere.
+                    count[h] = i + (_mm256_movemask_pd(keep) != 0) as usize;
                 }
-                // inv_sqrt's single-precision guess, lane by lane as for all 8 at once.
-                let y0 = _mm256_cvtps_pd(_mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2))));
-                let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
-                let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
-                let inv_r = _mm256_mul_pd(y0, p);
-                let inv_r2 = _mm256_mul_pd(inv_r, inv_r);
-                let qq = _mm256_mul_pd(qk, _mm256_loadu_pd(qs.add(o)));
-                let pre = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(qq, inv_r2), inv_r2), inv_r);
-                let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2, inv_r2), one);
-                // Masked lanes: +0 (all bits clear), as the portable pass's 0.0.
-                let a = _mm256_and_pd(_mm256_mul_pd(pre, radial), keep);
-                let cy = _mm256_and_pd(_mm256_fmadd_pd(two, pre, a), keep);
-                let fx = _mm256_fmadd_pd(a, dx, _mm256_loadu_pd(fxs.add(o)));
-                _mm256_storeu_pd(fxs.add(o), fx);
-                let fy = _mm256_fmadd_pd(cy, dy, _mm256_loadu_pd(fys.add(o)));
-                _mm256_storeu_pd(fys.add(o), fy);
-                sums[h] = _mm256_fmadd_pd(a, dx, sums[h]);
-                sums[2 + h] = _mm256_fmadd_pd(cy, dy, sums[2 + h]);
+            }
+            // Phase 2: the forces of the listed halves.
+            for h in 0..2 {
+                for e in &halves[h][..count[h]] {
+                    let o = e.offset;
+                    let (r2, keep) = (e.r2, e.keep);
+                    let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
+                    let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
+                    let dy2 = _mm256_mul_pd(dy, dy);
+                    let y0 = _mm256_cvtps_pd(e.guess);
+                    let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
+                    let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
+                    let inv_r = _mm256_mul_pd(y0, p);
+                    let inv_r2 = _mm256_mul_pd(inv_r, inv_r);
+                    let qq = _mm256_mul_pd(qk, _mm256_loadu_pd(qs.add(o)));
+                    let pre =
+                        _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(qq, inv_r2), inv_r2), inv_r);
+                    let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2, inv_r2), one);
+                    // Masked lanes: +0 (all bits clear), as the portable pass's 0.0.
+                    let a = _mm256_and_pd(_mm256_mul_pd(pre, radial), keep);
+                    let cy = _mm256_and_pd(_mm256_fmadd_pd(two, pre, a), keep);
+                    let fx = _mm256_fmadd_pd(a, dx, _mm256_loadu_pd(fxs.add(o)));
+                    _mm256_storeu_pd(fxs.add(o), fx);
+                    let fy = _mm256_fmadd_pd(cy, dy, _mm256_loadu_pd(fys.add(o)));
+                    _mm256_storeu_pd(fys.add(o), fy);
+                    sums[h] = _mm256_fmadd_pd(a, dx, sums[h]);
+                    sums[2 + h] = _mm256_fmadd_pd(cy, dy, sums[2 + h]);
+                }
             }
         }
         let own = s.own.as_mut_ptr().add(k) as *mut f64;
