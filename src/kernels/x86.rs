@@ -174,24 +174,23 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
                         _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i)),
                     );
                     let i = count[h];
-                    let e = &mut halves[h][i];
-                    e.r2 = r2;
-                    e.keep = keep;
-                    e.guess = _mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2)));
-                    e.offset = o;
+                    let slot = &mut halves[h][i];
+                    slot.r2 = r2;
+                    slot.keep = keep;
+                    slot.guess = _mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2)));
+                    slot.offset = o;
                     // No partner of this half within the cutoff: it would add +0 everywhere.
                     count[h] = i + (_mm256_movemask_pd(keep) != 0) as usize;
                 }
             }
             // Phase 2: the forces of the listed halves.
             for h in 0..2 {
-                for e in &halves[h][..count[h]] {
-                    let o = e.offset;
-                    let (r2, keep) = (e.r2, e.keep);
+                for half in &halves[h][..count[h]] {
+                    let (o, r2, keep) = (half.offset, half.r2, half.keep);
                     let dx = _mm256_sub_pd(_mm256_loadu_pd(xs.add(o)), xk);
                     let dy = _mm256_sub_pd(_mm256_loadu_pd(ys.add(o)), yk);
                     let dy2 = _mm256_mul_pd(dy, dy);
-                    let y0 = _mm256_cvtps_pd(e.guess);
+                    let y0 = _mm256_cvtps_pd(half.guess);
                     let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
                     let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
                     let inv_r = _mm256_mul_pd(y0, p);
