@@ -68,8 +68,9 @@ RUN OPTIONS
                       counts.csv, surface.csv, outflow.csv (appended as the run goes),
                       avalanches.csv, final.txt and pile.svg into DIR; DIR/lock holds the
                       running process's id (a second run into DIR is refused, exit 2) and
-                      DIR/progress.txt its step and rate every 30 s (`magpile status` reads
-                      them for the time left; removed when the run is complete)
+                      DIR/progress.txt its step and recent rate every 30 s (`magpile
+                      status` reads them for the time left; removed when the run is
+                      complete)
   --sample-interval N steps between surface samples                             [500]
   --extra-steps N     steps to run after the last insertion                     [0]
   --param NAME=VALUE  set any model parameter of magpile::Config by name (SI units), e.g.
@@ -405,7 +406,7 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
     let mut next_checkpoint =
         (world.step_count() / opts.checkpoint_every.max(1) + 1) * opts.checkpoint_every.max(1);
     let started = Instant::now();
-    let started_step = world.step_count();
+    let mut rate_meter = RateMeter::new(0.0, world.step_count());
     let terminal = std::io::stderr().is_terminal();
     let chunk = (cfg.insertion_interval * 50).max(opts.sample_interval);
     let mut last_line = Instant::now();
@@ -432,25 +433,19 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
                 .map_err(Failure::Run)?;
         }
         particle_steps += n as f64 * 0.5 * (before + world.particle_count() as f64);
+        rate_meter.record(started.elapsed().as_secs_f64(), world.step_count());
         if !opts.quiet
             && (terminal
                 || last_line.elapsed().as_secs_f64() > 5.0
                 || world.step_count() == total_steps)
         {
             last_line = Instant::now();
-            progress(
-                &world,
-                &observer,
-                total_steps,
-                started,
-                started_step,
-                terminal,
-            );
+            progress(&world, &observer, total_steps, rate_meter.rate(), terminal);
         }
         if let Some(dir) = &opts.out {
             if last_progress_file.elapsed().as_secs_f64() >= PROGRESS_FILE_SECONDS {
                 last_progress_file = Instant::now();
-                write_progress_file(dir, world.step_count(), total_steps, started, started_step)?;
+                write_progress_file(dir, world.step_count(), total_steps, &rate_meter)?;
             }
             if opts.snapshot_every > 0 && world.step_count() % opts.snapshot_every == 0 {
                 append_dump(&dir.join("snapshots.dump"), &world)?;
@@ -1015,19 +1010,58 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
     }
 }
 
-/// One progress line; `started_step`: the step this process started from (a resumed run's
-/// rate counts only its own steps).
-fn progress(
-    world: &World,
-    obs: &PileObserver,
-    total: u64,
-    started: Instant,
-    started_step: u64,
-    terminal: bool,
-) {
+/// How far back (wall-clock seconds) [`RateMeter::rate`] looks.
+const RATE_WINDOW_SECONDS: f64 = 300.0;
+
+/// A run's rate in steps per second over about the last [`RATE_WINDOW_SECONDS`], for the
+/// progress line, `progress.txt` and the time left. A step costs in proportion to the grains
+/// in the system, so a run that starts empty slows down as its pile grows. In a paper-length
+/// run at f = 25 the mean since the start still read 3020 steps/s at 14 %, when the pile of
+/// 1500 grains ran at 2100: it promised the end 1 h 20 min too soon. The recent rate follows
+/// the pile.
+struct RateMeter {
+    /// (seconds since this process started, step reached), oldest first.
+    samples: std::collections::VecDeque<(f64, u64)>,
+    /// This process's first sample (a resumed run's mean counts only its own steps).
+    first: (f64, u64),
+}
+
+impl RateMeter {
+    fn new(seconds: f64, step: u64) -> Self {
+        Self {
+            samples: std::collections::VecDeque::from([(seconds, step)]),
+            first: (seconds, step),
+        }
+    }
+
+    /// Record that `step` was reached `seconds` after the process started.
+    fn record(&mut self, seconds: f64, step: u64) {
+        self.samples.push_back((seconds, step));
+        // Keep one sample at least a window old, so the rate always spans a whole window
+        // once the process has run that long (samples come once per chunk of steps, which
+        // on a slow pile can be a minute apart).
+        while self.samples.len() > 2 && seconds - self.samples[1].0 >= RATE_WINDOW_SECONDS {
+            self.samples.pop_front();
+        }
+    }
+
+    /// Steps per second from the oldest kept sample to the newest (0 before any step).
+    fn rate(&self) -> f64 {
+        let (t0, s0) = self.samples[0];
+        let (t1, s1) = *self.samples.back().unwrap();
+        (s1 - s0) as f64 / (t1 - t0).max(1e-9)
+    }
+
+    /// Steps per second since this process started.
+    fn mean_rate(&self) -> f64 {
+        let (t1, s1) = *self.samples.back().unwrap();
+        (s1 - self.first.1) as f64 / (t1 - self.first.0).max(1e-9)
+    }
+}
+
+/// One progress line; `rate`: recent steps per second ([`RateMeter::rate`]).
+fn progress(world: &World, obs: &PileObserver, total: u64, rate: f64, terminal: bool) {
     let done = world.step_count() as f64 / total as f64;
-    let elapsed = started.elapsed().as_secs_f64();
-    let rate = (world.step_count() - started_step) as f64 / elapsed.max(1e-9);
     let eta = (total - world.step_count()) as f64 / rate.max(1e-9);
     let angle = obs
         .last_surface()
@@ -1381,10 +1415,18 @@ impl Summary {
         } else {
             println!("angle of repose  no time average (no surface samples in the steady part)");
         }
-        println!(
-            "avalanches       {} in the steady state, flow {:.0} ± {:.0} particles/s",
-            self.avalanche_count, self.flow.value, self.flow.error
-        );
+        if self.flow.value.is_finite() {
+            println!(
+                "avalanches       {} in the steady state, flow {:.0} ± {:.0} particles/s",
+                self.avalanche_count, self.flow.value, self.flow.error
+            );
+        } else {
+            // summary.json writes null for it.
+            println!(
+                "avalanches       {} in the steady state, no flow (it needs three of two or more grains whose durations grow with size)",
+                self.avalanche_count
+            );
+        }
     }
 }
 
@@ -1451,16 +1493,16 @@ const PROGRESS_FILE: &str = "progress.txt";
 const PROGRESS_FILE_SECONDS: f64 = 30.0;
 
 /// Rewrite `dir/progress.txt` atomically (write, then rename): the step reached, the run's
-/// total, and this process's rate in steps per second since it started (at `started_step`, so
-/// a resumed run's rate counts only its own steps).
+/// total, the recent rate in steps per second (over about the last [`RATE_WINDOW_SECONDS`];
+/// `status` takes the time left from it) and this process's mean rate since it started (a
+/// resumed run's counts only its own steps).
 fn write_progress_file(
     dir: &std::path::Path,
     step: u64,
     total_steps: u64,
-    started: Instant,
-    started_step: u64,
+    rate_meter: &RateMeter,
 ) -> Result<(), Failure> {
-    let rate = (step - started_step) as f64 / started.elapsed().as_secs_f64().max(1e-9);
+    let (rate, mean_rate) = (rate_meter.rate(), rate_meter.mean_rate());
     let now = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_secs());
@@ -1469,6 +1511,7 @@ fn write_progress_file(
          step = {step}\n\
          total_steps = {total_steps}\n\
          steps_per_second = {rate:.3}\n\
+         steps_per_second_since_start = {mean_rate:.3}\n\
          updated_unix_seconds = {now}\n"
     );
     let tmp = dir.join(format!("{PROGRESS_FILE}.tmp"));
@@ -1809,4 +1852,33 @@ fn surface(args: &[String]) -> Result<(), Failure> {
         .collect();
     println!("{{\n{}\n}}", body.join(",\n"));
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::RateMeter;
+
+    /// The rate spans the last window, not the process's whole life: 1000 steps/s for 600 s,
+    /// then 100 steps/s. Samples come every 60 s, so once 360 s of the slow part have passed
+    /// the kept span (from the newest sample at least a window old, to now) holds only slow
+    /// steps.
+    #[test]
+    fn rate_meter_follows_a_slowing_run() {
+        let mut m = RateMeter::new(0.0, 5_000);
+        assert_eq!(m.rate(), 0.0);
+        let mut step = 5_000;
+        for i in 1..=10 {
+            step += 60_000;
+            m.record(60.0 * i as f64, step);
+        }
+        assert_eq!(m.rate(), 1000.0);
+        for i in 11..=16 {
+            step += 6_000;
+            m.record(60.0 * i as f64, step);
+        }
+        // Exactly 100 steps/s: the kept span is t = 660 to 960 s, all of it slow.
+        assert_eq!(m.rate(), 100.0);
+        // The mean since the start keeps the fast part: (600 000 + 36 000) / 960 s.
+        assert_eq!(m.mean_rate(), 636_000.0 / 960.0);
+    }
 }
