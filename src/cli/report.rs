@@ -727,6 +727,62 @@ fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64
         .collect()
 }
 
+/// Where one f has several seeds: how far their values scatter against the errors each run
+/// gives itself.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct SeedScatter {
+    /// The interparticle force ratio f (dimensionless).
+    f: f64,
+    /// Seeds at this f with a finite value.
+    seeds: usize,
+    /// The seeds' sample standard deviation (n − 1), in the value's unit.
+    sd: f64,
+    /// The mean of the seeds' within-run (block-averaged) errors, in the value's unit.
+    mean_within_run_error: f64,
+}
+
+impl SeedScatter {
+    /// sd over the mean within-run error: ≈ 1 when a run's own error bar covers the spread
+    /// between seeds, much more than 1 when each seed keeps a structure of its own.
+    fn ratio(&self) -> f64 {
+        self.sd / self.mean_within_run_error
+    }
+}
+
+/// The seeds' scatter per f, from (f, value, within-run error) of each run; only the f with at
+/// least two finite values.
+fn seed_scatter(values: &[(f64, f64, f64)]) -> Vec<SeedScatter> {
+    let mut groups: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
+    for &(f, v, e) in values {
+        if v.is_finite() {
+            groups
+                .entry((f * 1000.0).round() as i64)
+                .or_default()
+                .push((v, e));
+        }
+    }
+    groups
+        .into_iter()
+        .filter(|(_, vs)| vs.len() >= 2)
+        .map(|(f, vs)| {
+            let n = vs.len() as f64;
+            let mean = vs.iter().map(|v| v.0).sum::<f64>() / n;
+            let var = vs.iter().map(|v| (v.0 - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let errors: Vec<f64> = vs.iter().map(|v| v.1).filter(|e| e.is_finite()).collect();
+            SeedScatter {
+                f: f as f64 / 1000.0,
+                seeds: vs.len(),
+                sd: var.sqrt(),
+                mean_within_run_error: if errors.is_empty() {
+                    f64::NAN
+                } else {
+                    errors.iter().sum::<f64>() / errors.len() as f64
+                },
+            }
+        })
+        .collect()
+}
+
 /// The runs of several sweep folders, by set, f, seed and name. The same run reached twice
 /// (a folder given twice, or a symbolic link to a run of another given folder) counts once; two
 /// different runs with one name are an error, since the report would show both under it.
@@ -995,7 +1051,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "![angle](fig2_angle.svg) ![roughness](fig2_roughness.svg) ![flow](fig5_flow.svg)\n"
     );
-    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which can underestimate the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run, and at f = 0 five paper-length seeds of set (a) differ by about 6 of their within-run errors in roughness and 15 in angle (sd over mean error). The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value. The paper states the roughness at f = 0 as a measured value, so ours is the f = 0 point (the mean of its seeds); the line's intercept is shown beside it as a diagnostic of how straight the roughness rises.\n");
+    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which can underestimate the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run (the table after this one compares the two where an f has several seeds). The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value. The paper states the roughness at f = 0 as a measured value, so ours is the f = 0 point (the mean of its seeds); the line's intercept is shown beside it as a diagnostic of how straight the roughness rises.\n");
     let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
     let _ = writeln!(md, "|---|---|---|---|");
     // Every heap's steady avalanches, read once: for the flow readings of each set and for the
@@ -1108,6 +1164,54 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             } else {
                 "no"
             }
+        );
+    }
+    let mut scatter_rows = String::new();
+    for set in &sets {
+        let rs = of_set(set);
+        let column = |key: &str, err: &str| {
+            seed_scatter(
+                &rs.iter()
+                    .map(|r| (r.num("f"), r.num(key), r.num(err)))
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let angle = column("angle_of_repose_deg", "angle_of_repose_err_deg");
+        let rough = column("roughness_d", "roughness_err_d");
+        for a in &angle {
+            // The roughness of the same f, if it too has several finite values.
+            let r = rough.iter().find(|r| r.f == a.f);
+            let _ = writeln!(
+                scatter_rows,
+                "| ({set}) | {} | {} | {:.2} | {:.2} | {:.1} | {} |",
+                a.f,
+                a.seeds,
+                a.sd,
+                a.mean_within_run_error,
+                a.ratio(),
+                r.map_or("n/a | n/a | n/a".to_string(), |r| format!(
+                    "{:.3} | {:.3} | {:.1}",
+                    r.sd,
+                    r.mean_within_run_error,
+                    r.ratio()
+                ))
+            );
+        }
+    }
+    if !scatter_rows.is_empty() {
+        let _ = writeln!(
+            md,
+            "\n### The seeds' scatter against their within-run errors\n\n\
+             Where an f has several seeds (heaps only): the seeds' sample standard deviation \
+             (sd) beside the mean of their within-run errors (err). A ratio near 1 means one \
+             run's error bar covers the spread between seeds; a ratio well above 1 means each \
+             seed keeps a pile of its own, and the error of a single-seed point above is too \
+             small by about that factor. From two seeds the sd itself is uncertain by about \
+             70 %, from five by about 35 %.\n\n\
+             | set | f | seeds | angle sd (deg) | angle err (deg) | sd / err | roughness sd \
+             (D) | roughness err (D) | sd / err |\n|---|---|---|---|---|---|---|---|---|\n\
+             {}",
+            scatter_rows.trim_end()
         );
     }
     write(out.join("fig2_angle.svg"), &angle_plot.svg())?;
@@ -1502,6 +1606,32 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_seeds_scatter_is_their_sample_sd_beside_their_mean_error() {
+        // f = 0: values 1, 2, 3 (mean 2, sample variance (1 + 0 + 1)/2 = 1, sd 1) with errors
+        // 0.1, 0.2, 0.3 (mean 0.2): ratio 5. f = 6: 10 and 14 (sd √8 = 2.828…) with errors 1
+        // and NaN (the NaN is left out of the mean). f = 2 has one seed and f = 4 one finite
+        // value: neither has a scatter.
+        let rows = seed_scatter(&[
+            (0.0, 1.0, 0.1),
+            (6.0, 10.0, 1.0),
+            (0.0, 3.0, 0.3),
+            (2.0, 5.0, 0.1),
+            (0.0, 2.0, 0.2),
+            (4.0, 7.0, 0.1),
+            (4.0, f64::NAN, 0.1),
+            (6.0, 14.0, f64::NAN),
+        ]);
+        assert_eq!(rows.len(), 2, "{rows:?}");
+        let (zero, six) = (rows[0], rows[1]);
+        assert_eq!((zero.f, zero.seeds, six.f, six.seeds), (0.0, 3, 6.0, 2));
+        assert!((zero.sd - 1.0).abs() < 1e-12, "{zero:?}");
+        assert!((zero.mean_within_run_error - 0.2).abs() < 1e-12, "{zero:?}");
+        assert!((zero.ratio() - 5.0).abs() < 1e-9, "{zero:?}");
+        assert!((six.sd - 8f64.sqrt()).abs() < 1e-12, "{six:?}");
+        assert_eq!(six.mean_within_run_error, 1.0);
+    }
 
     #[test]
     fn the_slope_transition_is_interpolated_where_it_crosses_halfway() {
