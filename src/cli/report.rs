@@ -11,7 +11,7 @@ use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
     fit_stretched_exponential_histogram, mean_duration_per_size, size_distribution, FlowCount,
-    ScaledPoint,
+    ScaledPoint, StretchedExponentialFit,
 };
 use magpile::{Config, PaperSet};
 
@@ -669,6 +669,35 @@ fn pm_scale(v: f64, e: f64, digits: usize) -> String {
         }
     } else {
         pm(v, e, digits)
+    }
+}
+
+/// Whether a stretched-exponential fit determines its γ: an error that is finite and no larger
+/// than γ itself. A histogram of few avalanches that drops like a step drives γ up without
+/// bound (f = 25 of set (a), 155 avalanches: γ = 136 with an error of 9·10⁹), and printing such
+/// a γ with its error would look like a result.
+fn gamma_is_determined(x: &StretchedExponentialFit) -> bool {
+    x.gamma_error.is_finite() && x.gamma_error <= x.gamma.abs()
+}
+
+/// A fit's γ with its error, or "undetermined" and both values (see [`gamma_is_determined`]).
+fn gamma_cell(x: &StretchedExponentialFit) -> String {
+    if gamma_is_determined(x) {
+        pm(x.gamma, x.gamma_error, 3)
+    } else {
+        format!(
+            "undetermined (γ = {:.3}, error {:.1e})",
+            x.gamma, x.gamma_error
+        )
+    }
+}
+
+/// A fit's scale x0 with its error, or "undetermined" when its γ is.
+fn x0_cell(x: &StretchedExponentialFit, digits: usize) -> String {
+    if gamma_is_determined(x) {
+        pm_scale(x.x0, x.x0_error, digits)
+    } else {
+        "undetermined".into()
     }
 }
 
@@ -1353,26 +1382,20 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         if let Some((slope, error)) = exponent {
             slopes.push((f, slope, error));
         }
-        if let Some(x) = &sfit {
+        if let Some(x) = sfit.as_ref().filter(|x| gamma_is_determined(x)) {
             size_gammas.push((f, x.gamma, x.gamma_error));
         }
         let _ = writeln!(
             md,
             "| {f} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
             av.len(),
-            sfit.as_ref()
-                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
-            sfit.as_ref()
-                .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 3)),
+            sfit.as_ref().map_or("n/a".into(), gamma_cell),
+            sfit.as_ref().map_or("n/a".into(), |x| x0_cell(x, 3)),
             dev(&sfit),
-            tfit.as_ref()
-                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
-            tfit.as_ref()
-                .map_or("n/a".into(), |x| pm_scale(x.x0, x.x0_error, 4)),
+            tfit.as_ref().map_or("n/a".into(), gamma_cell),
+            tfit.as_ref().map_or("n/a".into(), |x| x0_cell(x, 4)),
             dev(&tfit),
-            tail_fit
-                .as_ref()
-                .map_or("n/a".into(), |x| pm(x.gamma, x.gamma_error, 3)),
+            tail_fit.as_ref().map_or("n/a".into(), gamma_cell),
             dev(&tail_fit),
             exponent.map_or("n/a".into(), |(s, e)| pm(s, e, 2)),
         );
@@ -1606,6 +1629,33 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_fit_whose_gamma_error_exceeds_gamma_is_printed_as_undetermined() {
+        let fit = |gamma: f64, gamma_error: f64| StretchedExponentialFit {
+            p0: 1.0,
+            p0_error: 0.1,
+            x0: 0.0636,
+            x0_error: 0.001,
+            gamma,
+            gamma_error,
+            chi2: 1.0,
+            dof: 1,
+            covariance: [[0.0; 3]; 3],
+            iterations: 1,
+        };
+        // An error at γ itself still bounds γ away from 0; one above it does not.
+        assert_eq!(gamma_cell(&fit(0.372, 0.010)), "0.372 ± 0.010");
+        assert_eq!(gamma_cell(&fit(4.0, 4.0)), "4.000 ± 4.000");
+        assert_eq!(x0_cell(&fit(4.0, 4.0), 4), "0.0636 ± 0.0010");
+        assert_eq!(
+            gamma_cell(&fit(136.143, 8.7e9)),
+            "undetermined (γ = 136.143, error 8.7e9)"
+        );
+        assert_eq!(x0_cell(&fit(136.143, 8.7e9), 4), "undetermined");
+        assert!(!gamma_is_determined(&fit(1.0, f64::NAN)));
+        assert!(!gamma_is_determined(&fit(1.0, f64::INFINITY)));
+    }
 
     #[test]
     fn the_seeds_scatter_is_their_sample_sd_beside_their_mean_error() {
