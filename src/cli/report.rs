@@ -705,6 +705,16 @@ fn write(path: PathBuf, text: &str) -> Result<(), String> {
     std::fs::write(&path, text).map_err(|e| format!("cannot write {}: {e}", path.display()))
 }
 
+/// The key that groups runs of one f: f in thousandths, so that 6 and 6.000 000 1 meet.
+fn f_key(f: f64) -> i64 {
+    (f * 1000.0).round() as i64
+}
+
+/// The sample variance (n − 1) of `values` about their `mean`.
+fn sample_variance(values: impl Iterator<Item = f64>, mean: f64, n: f64) -> f64 {
+    values.map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+}
+
 /// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`;
 /// the error is the larger of the combined within-run errors and the seeds' sd/√n.
 fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
@@ -715,10 +725,7 @@ fn by_f(runs: &[&Run], key: &str, err: &str) -> Vec<(f64, f64, f64)> {
 fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64, f64)> {
     let mut groups: BTreeMap<i64, Vec<&Run>> = BTreeMap::new();
     for r in runs {
-        groups
-            .entry((r.num("f") * 1000.0).round() as i64)
-            .or_default()
-            .push(r);
+        groups.entry(f_key(r.num("f"))).or_default().push(r);
     }
     groups
         .into_iter()
@@ -746,8 +753,7 @@ fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64
             .sqrt()
                 / n;
             let scatter = if vals.len() >= 2 {
-                let var = vals.iter().map(|v| (v.0 - mean).powi(2)).sum::<f64>() / (n - 1.0);
-                (var / n).sqrt()
+                (sample_variance(vals.iter().map(|v| v.0), mean, n) / n).sqrt()
             } else {
                 0.0
             };
@@ -784,10 +790,7 @@ fn seed_scatter(values: &[(f64, f64, f64)]) -> Vec<SeedScatter> {
     let mut groups: BTreeMap<i64, Vec<(f64, f64)>> = BTreeMap::new();
     for &(f, v, e) in values {
         if v.is_finite() {
-            groups
-                .entry((f * 1000.0).round() as i64)
-                .or_default()
-                .push((v, e));
+            groups.entry(f_key(f)).or_default().push((v, e));
         }
     }
     groups
@@ -796,7 +799,7 @@ fn seed_scatter(values: &[(f64, f64, f64)]) -> Vec<SeedScatter> {
         .map(|(f, vs)| {
             let n = vs.len() as f64;
             let mean = vs.iter().map(|v| v.0).sum::<f64>() / n;
-            let var = vs.iter().map(|v| (v.0 - mean).powi(2)).sum::<f64>() / (n - 1.0);
+            let var = sample_variance(vs.iter().map(|v| v.0), mean, n);
             let errors: Vec<f64> = vs.iter().map(|v| v.1).filter(|e| e.is_finite()).collect();
             SeedScatter {
                 f: f as f64 / 1000.0,
@@ -1259,7 +1262,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     // the runs (never across two runs).
     let mut inner_gaps: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
     for r in &rs {
-        let key = (r.num("f") * 1000.0).round() as i64;
+        let key = f_key(r.num("f"));
         by_force
             .entry(key)
             .or_default()
