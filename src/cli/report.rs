@@ -580,6 +580,17 @@ fn roughness_rows(set: &str, rough: &[(f64, f64, f64)], seeds_at_zero: usize) ->
             );
         }
     }
+    // Whether the weights decide the slope: every f alike, errors from the residuals.
+    if rough.len() >= 4 {
+        if let Some((_, slope, se, _)) = unweighted_line(rough) {
+            let _ = writeln!(
+                md,
+                "| roughness slope, set ({set}), every f weighted alike (D per unit f; a diagnostic, its error from the residuals) | ≈ 0.12 | {} | {} |",
+                pm(slope, se, 4),
+                verdict(slope, se, 0.12, rough.len())
+            );
+        }
+    }
     md
 }
 
@@ -643,6 +654,45 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
         slope,
         (s / det).sqrt() * scale,
         (sxx / det).sqrt() * scale,
+    ))
+}
+
+/// Ordinary least-squares line, every point weighted alike and the error bars ignored:
+/// (intercept, slope, slope error, intercept error), the errors from the residuals' variance
+/// RSS/(n − 2). A diagnostic beside [`weighted_line`]: when a single seed's within-run error
+/// is smaller than the seeds' scatter, the weights trust the wrong points, and the residuals
+/// about an unweighted line say how far the points really lie from straight. Needs at least
+/// three points (one degree of freedom).
+fn unweighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
+    let pts: Vec<(f64, f64)> = points
+        .iter()
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .map(|p| (p.0, p.1))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
+    let (sxx, sxy) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 * p.0, b + p.0 * p.1));
+    let det = n * sxx - sx * sx;
+    if det <= 0.0 {
+        return None;
+    }
+    let slope = (n * sxy - sx * sy) / det;
+    let intercept = (sxx * sy - sx * sxy) / det;
+    let rss: f64 = pts
+        .iter()
+        .map(|&(x, y)| (y - intercept - slope * x).powi(2))
+        .sum();
+    let residual_variance = rss / (n - 2.0);
+    Some((
+        intercept,
+        slope,
+        (residual_variance * n / det).sqrt(),
+        (residual_variance * sxx / det).sqrt(),
     ))
 }
 
@@ -1083,7 +1133,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "![angle](fig2_angle.svg) ![roughness](fig2_roughness.svg) ![flow](fig5_flow.svg)\n"
     );
-    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which can underestimate the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run (the table after this one compares the two where an f has several seeds). The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars; \"agrees\" means within 2σ of the paper's value. The paper states the roughness at f = 0 as a measured value, so ours is the f = 0 point (the mean of its seeds); the line's intercept is shown beside it as a diagnostic of how straight the roughness rises.\n");
+    let _ = writeln!(md, "Each point is the mean over the seeds of one f, with the larger of two errors: the seeds' within-run errors combined, and their own scatter sd/√n. A single seed has only its within-run error, which can underestimate the spread between seeds: a seed's pile keeps its early structure (the base frozen on the sticky bottom, the static core) for the whole run (the table after this one compares the two where an f has several seeds). The lines are weighted least-squares fits whose errors are scaled by √(χ²/dof) when the points scatter more than their error bars. Because a single seed's error bar can be too small, where a set has at least four f its angle and roughness slopes are also fitted with every f weighted alike, its error taken from the residuals about that line alone (a diagnostic that trusts no error bar; the two slopes differing by more than their errors would mean the weights decide the result). \"Agrees\" means within 2σ of the paper's value. The paper states the roughness at f = 0 as a measured value, so ours is the f = 0 point (the mean of its seeds); the line's intercept is shown beside it as a diagnostic of how straight the roughness rises.\n");
     let _ = writeln!(md, "| quantity | paper | ours | agrees? |");
     let _ = writeln!(md, "|---|---|---|---|");
     // Every heap's steady avalanches, read once: for the flow readings of each set and for the
@@ -1142,6 +1192,16 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                         "| angle slope over f > 0 only, set ({set}) (deg per unit f; a diagnostic) | ≈ 0.5 (over all f) | {} | {} |",
                         pm(slope, se, 3),
                         verdict(slope, se, 0.5, magnetic.len())
+                    );
+                }
+            }
+            if set != "c" && angle.len() >= 4 {
+                if let Some((_, slope, se, _)) = unweighted_line(&angle) {
+                    let _ = writeln!(
+                        md,
+                        "| angle slope, set ({set}), every f weighted alike (deg per unit f; a diagnostic, its error from the residuals) | ≈ 0.5 | {} | {} |",
+                        pm(slope, se, 3),
+                        verdict(slope, se, 0.5, angle.len())
                     );
                 }
             }
@@ -1821,6 +1881,13 @@ mod tests {
         let magnetic = row("| roughness slope over f > 0 only, set (a)");
         assert!(magnetic.contains("meets f = 0 at 0.530 ± "), "{magnetic}");
         assert!(magnetic.contains("| 0.1400 ± "), "{magnetic}");
+        // Every f alike: the f = 0 point no longer counts four times the others (its error
+        // is twice theirs), so the slope comes nearer the magnetic points' 0.14. By hand:
+        // x = 0, 2, ..., 10 (Σx = 30, Σx² = 220, n = 6, det = 420); y = 0.68 and 0.53 + 0.14x
+        // (Σy = 0.68 + 5·0.53 + 0.14·30 = 7.53, Σxy = 0.53·30 + 0.14·220 = 46.7); slope
+        // (6·46.7 − 30·7.53)/420 = 54.3/420 = 0.129 29.
+        let alike = row("| roughness slope, set (a), every f weighted alike");
+        assert!(alike.contains("| 0.1293 ± "), "{alike}");
         // Without an f = 0 point there is no measured row and no f > 0 diagnostic (it would
         // repeat the line).
         // One seed at f = 0: said beside the verdict.
@@ -1830,6 +1897,37 @@ mod tests {
         assert!(!rows.contains("measured"), "{rows}");
         assert!(!rows.contains("over f > 0 only"), "{rows}");
         assert!(rows.contains("| roughness slope, set (b) (D per unit f) | ≈ 0.12 | 0.1400 ± "));
+    }
+
+    #[test]
+    fn the_unweighted_line_ignores_the_error_bars_and_takes_its_errors_from_the_residuals() {
+        // By hand, for (0, 1), (1, 3), (2, 2), (3, 5): n = 4, Σx = 6, Σy = 11, Σx² = 14,
+        // Σxy = 22, det = 4·14 − 6² = 20; slope (4·22 − 6·11)/20 = 1.1, intercept
+        // (14·11 − 6·22)/20 = 1.1; residuals −0.1, 0.8, −1.3, 0.6, RSS = 2.70, variance
+        // 2.70/2 = 1.35; slope error √(1.35·4/20) = √0.27, intercept error √(1.35·14/20) =
+        // √0.945. The error bars (one tiny, one huge) must change nothing, and a point with a
+        // NaN value is left out.
+        let points = [
+            (0.0, 1.0, 1e-6),
+            (1.0, 3.0, 1.0),
+            (2.0, 2.0, 1e6),
+            (3.0, 5.0, f64::NAN),
+            (4.0, f64::NAN, 1.0),
+        ];
+        let (a, b, be, ae) = unweighted_line(&points).unwrap();
+        assert!((b - 1.1).abs() < 1e-12, "{b}");
+        assert!((a - 1.1).abs() < 1e-12, "{a}");
+        assert!((be - 0.27f64.sqrt()).abs() < 1e-12, "{be}");
+        assert!((ae - 0.945f64.sqrt()).abs() < 1e-12, "{ae}");
+        // Points on a line: no residual, no error.
+        let on_line: Vec<_> = (0..4)
+            .map(|k| (k as f64, 2.0 + 0.5 * k as f64, 0.1))
+            .collect();
+        let (a, b, be, _) = unweighted_line(&on_line).unwrap();
+        assert!((a - 2.0).abs() < 1e-12 && (b - 0.5).abs() < 1e-12 && be < 1e-12);
+        // Two points leave no residual degree of freedom; one f twice has no slope.
+        assert!(unweighted_line(&points[..2]).is_none());
+        assert!(unweighted_line(&[(1.0, 1.0, 0.1), (1.0, 2.0, 0.1), (1.0, 3.0, 0.1)]).is_none());
     }
 
     #[test]
