@@ -594,6 +594,50 @@ fn roughness_rows(set: &str, rough: &[(f64, f64, f64)], seeds_at_zero: usize) ->
     md
 }
 
+/// The sums of a least-squares line through (x, y, σ) points, each weighted 1/σ² (every σ
+/// finite and positive): the line and what its errors are made of.
+struct LineSums {
+    intercept: f64,
+    slope: f64,
+    /// Σw, Σw·x² and the determinant Σw·Σw·x² − (Σw·x)²: the slope's variance is Σw/det and
+    /// the intercept's Σw·x²/det for errors σ that are right.
+    sum_w: f64,
+    sum_wxx: f64,
+    det: f64,
+    /// Σ((y − line)/σ)².
+    chi2: f64,
+}
+
+fn line_sums(pts: &[(f64, f64, f64)]) -> Option<LineSums> {
+    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
+    for &(x, y, e) in pts {
+        let w = 1.0 / (e * e);
+        s += w;
+        sx += w * x;
+        sy += w * y;
+        sxx += w * x * x;
+        sxy += w * x * y;
+    }
+    let det = s * sxx - sx * sx;
+    if det <= 0.0 {
+        return None;
+    }
+    let slope = (s * sxy - sx * sy) / det;
+    let intercept = (sxx * sy - sx * sxy) / det;
+    let chi2 = pts
+        .iter()
+        .map(|&(x, y, e)| ((y - intercept - slope * x) / e).powi(2))
+        .sum();
+    Some(LineSums {
+        intercept,
+        slope,
+        sum_w: s,
+        sum_wxx: sxx,
+        det,
+        chi2,
+    })
+}
+
 /// Weighted (1/σ²) least-squares line: (intercept, slope, slope error, intercept error).
 /// Points without a finite positive error get the mean error.
 fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
@@ -615,45 +659,29 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
     } else {
         good.iter().sum::<f64>() / good.len() as f64
     };
-    let (mut s, mut sx, mut sy, mut sxx, mut sxy) = (0.0, 0.0, 0.0, 0.0, 0.0);
-    for &(x, y, e) in &pts {
-        let e = if e.is_finite() && e > 0.0 {
-            e
-        } else {
-            fallback
-        };
-        let w = 1.0 / (e * e);
-        s += w;
-        sx += w * x;
-        sy += w * y;
-        sxx += w * x * x;
-        sxy += w * x * y;
-    }
-    let det = s * sxx - sx * sx;
-    if det <= 0.0 {
-        return None;
-    }
-    let slope = (s * sxy - sx * sy) / det;
-    let intercept = (sxx * sy - sx * sxy) / det;
-    // Scale the errors by the reduced chi² when the scatter exceeds the error bars.
-    let chi2: f64 = pts
+    let pts: Vec<_> = pts
         .iter()
         .map(|&(x, y, e)| {
-            let e = if e.is_finite() && e > 0.0 {
-                e
-            } else {
-                fallback
-            };
-            ((y - intercept - slope * x) / e).powi(2)
+            (
+                x,
+                y,
+                if e.is_finite() && e > 0.0 {
+                    e
+                } else {
+                    fallback
+                },
+            )
         })
-        .sum();
+        .collect();
+    let fit = line_sums(&pts)?;
+    // Scale the errors by the reduced chi² when the scatter exceeds the error bars.
     let dof = pts.len().saturating_sub(2).max(1) as f64;
-    let scale = (chi2 / dof).max(1.0).sqrt();
+    let scale = (fit.chi2 / dof).max(1.0).sqrt();
     Some((
-        intercept,
-        slope,
-        (s / det).sqrt() * scale,
-        (sxx / det).sqrt() * scale,
+        fit.intercept,
+        fit.slope,
+        (fit.sum_w / fit.det).sqrt() * scale,
+        (fit.sum_wxx / fit.det).sqrt() * scale,
     ))
 }
 
@@ -664,35 +692,22 @@ fn weighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
 /// about an unweighted line say how far the points really lie from straight. Needs at least
 /// three points (one degree of freedom).
 fn unweighted_line(points: &[(f64, f64, f64)]) -> Option<(f64, f64, f64, f64)> {
-    let pts: Vec<(f64, f64)> = points
+    let pts: Vec<(f64, f64, f64)> = points
         .iter()
         .filter(|p| p.0.is_finite() && p.1.is_finite())
-        .map(|p| (p.0, p.1))
+        .map(|p| (p.0, p.1, 1.0))
         .collect();
     if pts.len() < 3 {
         return None;
     }
-    let n = pts.len() as f64;
-    let (sx, sy) = pts.iter().fold((0.0, 0.0), |(a, b), p| (a + p.0, b + p.1));
-    let (sxx, sxy) = pts
-        .iter()
-        .fold((0.0, 0.0), |(a, b), p| (a + p.0 * p.0, b + p.0 * p.1));
-    let det = n * sxx - sx * sx;
-    if det <= 0.0 {
-        return None;
-    }
-    let slope = (n * sxy - sx * sy) / det;
-    let intercept = (sxx * sy - sx * sxy) / det;
-    let rss: f64 = pts
-        .iter()
-        .map(|&(x, y)| (y - intercept - slope * x).powi(2))
-        .sum();
-    let residual_variance = rss / (n - 2.0);
+    let fit = line_sums(&pts)?;
+    // With σ = 1 for every point, χ² is the residual sum of squares.
+    let residual_variance = fit.chi2 / (pts.len() as f64 - 2.0);
     Some((
-        intercept,
-        slope,
-        (residual_variance * n / det).sqrt(),
-        (residual_variance * sxx / det).sqrt(),
+        fit.intercept,
+        fit.slope,
+        (residual_variance * fit.sum_w / fit.det).sqrt(),
+        (residual_variance * fit.sum_wxx / fit.det).sqrt(),
     ))
 }
 
