@@ -54,15 +54,13 @@ def main():
         for snap in sorted(glob.glob(f"{folder}/f*_seta_seed*/final.txt")):
             summary = json.load(open(snap.replace("final.txt", "summary.json")))
             f = summary["f"]
-            base = surface(snap)["alpha_m2"]  # D^2 of this snapshot's grains
-            at = {}
+            default = surface(snap)  # alpha = D^2 of this snapshot's grains
             for m in MULTIPLES:
-                s = surface(snap, base * m)
-                at[m] = s["roughness_d"]
+                s = default if m == 1.0 else surface(snap, default["alpha_m2"] * m)
                 roughness[m][f].append(s["roughness_d"])
                 angle[m][f].append(s["angle_deg"])
-            for m in MULTIPLES:
-                paired[m].append((f, at[m] - at[1.0]))
+                if m != 1.0:
+                    paired[m].append((f, s["roughness_d"] - default["roughness_d"]))
             runs += 1
     fs = sorted(roughness[1.0])
     print("# The roughness slope against the alpha-shape parameter (final snapshots)\n")
@@ -82,9 +80,11 @@ def main():
         slope, icpt = line(fs, ys)
         aslope, _ = line(fs, [statistics.mean(angle[m][f]) for f in fs])
         label = {0.25: "D²/4", 1.0: "D² (paper, default)", 4.0: "4 D²"}[m]
-        px = [f for f, _ in paired[m]]
-        py = [d for _, d in paired[m]]
-        diff = "—" if m == 1.0 else f"{line(px, py)[0]:+.4f} ± {slope_error(px, py):.4f}"
+        diff = "—"
+        if m != 1.0:
+            px = [f for f, _ in paired[m]]
+            py = [d for _, d in paired[m]]
+            diff = f"{line(px, py)[0]:+.4f} ± {slope_error(px, py):.4f}"
         print(f"| {label} | " + " | ".join(f"{y:.3f}" for y in ys) +
               f" | {slope:.4f} | {icpt:.3f} | {aslope:.3f} | {diff} |")
 
