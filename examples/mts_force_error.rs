@@ -17,7 +17,15 @@
 //! are measured in units of each grain's weight m·g. Reported per k, over the grain-steps of the
 //! grains that are not frozen: the root mean square of |ΔF|/(m g), the same over the grains that
 //! move (speed above 1 cm/s: grains at rest make no error), its 99.9th percentile and maximum,
-//! and the RMS of the magnetic force itself for scale.
+//! and the RMS of the magnetic force itself for scale. Also the work the error does,
+//! Σ (F_held − F_now)·v Δt, per second of simulated time in units of m g D̄ (lifting a grain of
+//! the mean diameter by one diameter), on the grains over the bottom and on those beyond its
+//! right end (falling off): a negative work is energy the held forces take out of the motion.
+//! To first order, a force held for a lag τ errs by τ H v (H the Hessian of the magnetic energy,
+//! v the grains' velocities), so its work is τ vᵀ H v, whatever the sign of v: negative (a drag)
+//! for motion along which the energy is concave, as along the line of two attracting
+//! head-to-tail dipoles (U ∝ −1/r³), positive for motion along which it is convex, as between
+//! two repelling side-by-side ones. Which wins in a pile is what the columns measure.
 //!
 //! `--extrapolate` measures a scheme the engine does not have: between refreshes, the force
 //! extrapolated linearly from the last two refreshes, F₁ + (a/gap)·(F₁ − F₀) (pairwise
@@ -90,6 +98,11 @@ struct Held {
     count_moving: u64,
     /// |ΔF|/mg of every moving grain-step (for the percentile).
     moving: Vec<f64>,
+    /// Work of the error, Σ (F_held − F_now)·v Δt (J), over mobile grains on the bottom
+    /// (x ≤ L) and beyond its right end (x > L, the grains falling off): negative when the held
+    /// forces take energy out of the grains' motion that the exact forces would not.
+    work_pile: f64,
+    work_edge: f64,
 }
 
 fn main() {
@@ -115,9 +128,10 @@ fn main() {
     );
     println!(
         "| f | k | RMS \\|ΔF\\|/mg, mobile grains | RMS, moving grains | 99.9 % of moving | max | \
-         RMS \\|F_mag\\|/mg | moving share |"
+         RMS \\|F_mag\\|/mg | moving share | error work on the pile (m g D̄ per s) | beyond \
+         the edge |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &f in &ratios {
         let cfg = bench_piles::pile_config(f);
         let magnetization = dipole::magnetization_from_force_ratio(
@@ -127,6 +141,9 @@ fn main() {
             cfg.mean_diameter(),
         );
         let (cut, g) = (cfg.magnetic_cutoff(), cfg.gravity);
+        let (bottom, dt) = (cfg.bottom_length(), cfg.time_step);
+        // Energy unit: lifting a grain of the mean diameter by one mean diameter (J).
+        let lift = cfg.mass_of(cfg.mean_diameter()) * g * cfg.mean_diameter();
         let mut w = World::from_snapshot(cfg.clone(), &bench_piles::load(f)).unwrap();
         let mut held: Vec<Held> = ks
             .iter()
@@ -142,6 +159,8 @@ fn main() {
                 sum2_moving: 0.0,
                 count_moving: 0,
                 moving: Vec::new(),
+                work_pile: 0.0,
+                work_edge: 0.0,
             })
             .collect();
         let (mut magnetic_sum2, mut grain_steps) = (0.0, 0u64);
@@ -183,6 +202,12 @@ fn main() {
                         }
                     }
                     let e = (now[i][0] - used[0]).hypot(now[i][1] - used[1]) / weight;
+                    let work = ((used[0] - now[i][0]) * vx[i] + (used[1] - now[i][1]) * vy[i]) * dt;
+                    if x[i] > bottom {
+                        h.work_edge += work;
+                    } else {
+                        h.work_pile += work;
+                    }
                     h.sum2_mobile += e * e;
                     h.count_mobile += 1;
                     if moving {
@@ -210,7 +235,7 @@ fn main() {
                     .unwrap_or(0.0)
             };
             println!(
-                "| {f} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2} | {:.3} |",
+                "| {f} | {} | {:.2e} | {:.2e} | {:.2e} | {:.2e} | {:.2} | {:.3} | {:.3} | {:.3} |",
                 h.k,
                 (h.sum2_mobile / h.count_mobile as f64).sqrt(),
                 (h.sum2_moving / h.count_moving.max(1) as f64).sqrt(),
@@ -218,6 +243,8 @@ fn main() {
                 quantile(1.0),
                 (magnetic_sum2 / grain_steps as f64).sqrt(),
                 h.count_moving as f64 / h.count_mobile as f64,
+                h.work_pile / lift / (steps as f64 * dt),
+                h.work_edge / lift / (steps as f64 * dt),
             );
         }
     }
