@@ -421,25 +421,35 @@ fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64,
     }
 }
 
-/// The multiple-time-step setting shown to keep a pile's angle, roughness and flow within their
-/// errors of the exact mode (`docs/multiple_time_step.md`: four seeds per mode): k = 10 at
-/// f = 6.
+/// The multiple-time-step setting compared with the exact mode by pile statistics
+/// (`docs/multiple_time_step.md`): k = 10 at f = 6.
 const MTS_VALIDATED_K: f64 = 10.0;
 const MTS_VALIDATED_F: f64 = 6.0;
 
-/// The note on runs that hold their magnetic forces (k > 1) at an f above the validated one.
-/// A held force's error in units of the grain's weight is proportional to f and to the RMS age
-/// of the held force, √((k − 1)(2k − 1)/6) steps (`runs/mts_force_error/`: 4.1 times larger at
-/// f = 25 than at f = 6 for the same k; k = 2, 3, 4, 5, 10 in that ratio). Below k = 10 that age
-/// grows more slowly than k, so k·f ≤ 60 is enough for an error no larger than the validated
-/// setting's; above it, the error is larger by about k·f/60. Neither kind of run was itself
-/// compared with the exact mode.
+/// The note on runs that hold their magnetic forces (k > 1 at f > 0).
+///
+/// At the compared setting (k = 10, f = 6) the 2000-insertion test (four seeds per mode) found the
+/// angle, roughness and flow within two combined errors; at paper length (two seeds per mode,
+/// `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do, but the
+/// avalanche flow is lower with k = 10, pooled Σ(s − 1)/Στ 646.6 ± 6.3 against 734.5 ± 7.5 /s.
+/// So every held run's flow is named as possibly biased low.
+///
+/// Above f = 6: a held force's error in units of the grain's weight is proportional to f and to
+/// the RMS age of the held force, √((k − 1)(2k − 1)/6) steps (`runs/mts_force_error/`: 4.1 times
+/// larger at f = 25 than at f = 6 for the same k; k = 2, 3, 4, 5, 10 in that ratio). Below k = 10
+/// that age grows more slowly than k, so k·f ≤ 60 is enough for an error no larger than the
+/// compared setting's; above it, the error is larger by about k·f/60. Neither kind of run was
+/// itself compared with the exact mode.
 fn mts_note(runs: &[Run]) -> Option<String> {
     let budget = MTS_VALIDATED_K * MTS_VALIDATED_F;
-    let (mut within, mut beyond) = (Vec::new(), Vec::new());
+    let (mut held, mut within, mut beyond) = (0, Vec::new(), Vec::new());
     for r in runs {
         let (f, k) = (r.num("f"), r.num("magnetic_refresh_interval"));
-        if !(f > MTS_VALIDATED_F && k > 1.0) {
+        if !(f > 0.0 && k > 1.0) {
+            continue;
+        }
+        held += 1;
+        if f <= MTS_VALIDATED_F {
             continue;
         }
         if k * f <= budget {
@@ -448,21 +458,27 @@ fn mts_note(runs: &[Run]) -> Option<String> {
             beyond.push(format!("{} (k = {k}, {:.1}×)", r.name, k * f / budget));
         }
     }
-    if within.is_empty() && beyond.is_empty() {
+    if held == 0 {
         return None;
     }
     let mut note = format!(
-        "**Note:** the multiple-time-step mode (magnetic forces held for k steps) was validated \
-         against the exact one by pile statistics at f = {MTS_VALIDATED_F} with k = \
-         {MTS_VALIDATED_K} only (`docs/multiple_time_step.md`). A held force's error, in units of \
-         the grain's weight, is proportional to f and grows with k, more slowly than k below \
-         k = 10 (`runs/mts_force_error/`)."
+        "**Note:** {held} of {} runs use the multiple-time-step mode (magnetic forces held for k \
+         steps). It was compared with the exact mode at f = {MTS_VALIDATED_F} with k = \
+         {MTS_VALIDATED_K} only (`docs/multiple_time_step.md`). Over 2000 insertions (four seeds \
+         per mode) the angle, roughness and flow agreed within 2σ. At paper length (two seeds per \
+         mode, `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do, but \
+         the avalanche flow is **lower with k = 10 by 12 %** (Σ(s − 1)/Στ 646.6 ± 6.3 against \
+         734.5 ± 7.5 /s, 9 combined σ). So the flows of these runs, and the flow slope made from \
+         them, are probably biased low; the bias at other f and k is not measured. A held force's \
+         error, in units of the grain's weight, is proportional to f and grows with k, more \
+         slowly than k below k = 10 (`runs/mts_force_error/`).",
+        runs.len()
     );
     if !within.is_empty() {
         let _ = write!(
             note,
             " {} of {} runs hold them at f > {MTS_VALIDATED_F} with k·f ≤ {budget}, an error no \
-             larger than the validated one's, but were not compared with the exact mode \
+             larger than the compared setting's, but were not compared with the exact mode \
              themselves: {}.",
             within.len(),
             runs.len(),
@@ -472,8 +488,8 @@ fn mts_note(runs: &[Run]) -> Option<String> {
     if !beyond.is_empty() {
         let _ = write!(
             note,
-            " {} of {} runs hold them with k·f > {budget}, an error larger than the validated \
-             one's by about the factor given (at f = 25, k = 10, one paper-length run per mode \
+            " {} of {} runs hold them with k·f > {budget}, an error larger than the compared \
+             setting's by about the factor given (at f = 25, k = 10, one paper-length run per mode \
              differed by 2.0, 2.1 and 4.4 combined σ in angle, roughness and flow): {}.",
             beyond.len(),
             runs.len(),
@@ -1037,7 +1053,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
     }
 
-    // The multiple-time-step mode beyond the force ratio where it was validated.
+    // The multiple-time-step mode: its flow bias, and runs beyond the compared force ratio.
     if let Some(note) = mts_note(&runs) {
         let _ = writeln!(md, "\n{note}");
     }
@@ -1839,7 +1855,7 @@ mod tests {
     }
 
     #[test]
-    fn held_magnetic_forces_beyond_the_validated_setting_are_named_with_their_error_factor() {
+    fn held_forces_are_named_for_the_flow_bias_and_beyond_the_compared_setting() {
         let run = |f: &str, k: &str| {
             Run::new(
                 format!("f{f}_k{k}"),
@@ -1850,10 +1866,19 @@ mod tests {
                     .collect(),
             )
         };
-        // k = 10 at f <= 6 is the validated setting or below it; exact runs need no note.
+        // Exact runs, and f = 0 runs whatever their k (no magnetic forces), need no note.
         assert_eq!(
-            mts_note(&[run("6", "10"), run("4", "10"), run("25", "1")]),
+            mts_note(&[run("6", "1"), run("0", "10"), run("25", "1")]),
             None
+        );
+        // k = 10 at f <= 6: the compared setting or below it; named for the flow bias found at
+        // paper length, but not listed as beyond the compared error.
+        let note = mts_note(&[run("6", "10"), run("4", "10"), run("25", "1")]).unwrap();
+        assert!(
+            note.starts_with("**Note:** 2 of 3 runs use the multiple-time-step mode")
+                && note.contains("lower with k = 10 by 12 %")
+                && !note.contains("k·f"),
+            "{note}"
         );
         // k·f = 60 at f = 10, k = 6 (within); 25 × 2 = 50 (within); 25 × 10 = 250: 250/60 = 4.2.
         let note = mts_note(&[run("10", "6"), run("25", "2"), run("25", "10")]).unwrap();
