@@ -429,10 +429,11 @@ const MTS_VALIDATED_F: f64 = 6.0;
 /// The note on runs that hold their magnetic forces (k > 1 at f > 0).
 ///
 /// At the compared setting (k = 10, f = 6) the 2000-insertion test (four seeds per mode) found the
-/// angle, roughness and flow within two combined errors; at paper length (two seeds per mode,
-/// `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do, but the
-/// avalanche flow is lower with k = 10, pooled Σ(s − 1)/Στ 646.6 ± 6.3 against 734.5 ± 7.5 /s.
-/// So every held run's flow is named as possibly biased low.
+/// angle, roughness and flow within two combined errors. At paper length (two seeds per mode,
+/// `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do; the flows of
+/// the k = 10 runs were 12 % below the exact runs', but one pile run in both modes gives the same
+/// flow in both (`runs/mode_vs_pile/`), so that is the piles' difference, not the mode's. The
+/// note says so for every held run, because the runs' own flow errors leave that spread out.
 ///
 /// Above f = 6: a held force's error in units of the grain's weight is proportional to f and to
 /// the RMS age of the held force, √((k − 1)(2k − 1)/6) steps (`runs/mts_force_error/`: 4.1 times
@@ -466,10 +467,11 @@ fn mts_note(runs: &[Run]) -> Option<String> {
          steps). It was compared with the exact mode at f = {MTS_VALIDATED_F} with k = \
          {MTS_VALIDATED_K} only (`docs/multiple_time_step.md`). Over 2000 insertions (four seeds \
          per mode) the angle, roughness and flow agreed within 2σ. At paper length (two seeds per \
-         mode, `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do, but \
-         the avalanche flow is **lower with k = 10 by 12 %** (Σ(s − 1)/Στ 646.6 ± 6.3 against \
-         734.5 ± 7.5 /s, 9 combined σ). So the flows of these runs, and the flow slope made from \
-         them, are probably biased low; the bias at other f and k is not measured. A held force's \
+         mode, `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do; the \
+         k = 10 runs' avalanche flow was 12 % below the exact runs' (9 combined σ), but one pile \
+         run in both modes gives the same flow in both (`runs/mode_vs_pile/`): the difference is \
+         the piles', which keep their flow for a whole run, so **a run's flow varies from pile to \
+         pile by more than its error bar says**. A held force's \
          error, in units of the grain's weight, is proportional to f and grows with k, more \
          slowly than k below k = 10 (`runs/mts_force_error/`).",
         runs.len()
@@ -1053,7 +1055,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
     }
 
-    // The multiple-time-step mode: its flow bias, and runs beyond the compared force ratio.
+    // The multiple-time-step mode: what the comparison found, and runs beyond the compared force ratio.
     if let Some(note) = mts_note(&runs) {
         let _ = writeln!(md, "\n{note}");
     }
@@ -1583,7 +1585,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "\n### Average avalanche flow: three readings of \"size / mean duration\"\n"
     );
-    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2; the errors of (B) and (C) are those of a ratio of sums over independent avalanches, pooled over the runs of each f. The paper gives ≈ 182 particles/s at f = 0 without saying which; the comparison table above fits all three.\n");
+    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2; the errors of (B) and (C) are those of a ratio of sums over independent avalanches, pooled over the runs of each f. They leave out that a pile keeps its own flow for a whole run: two piles of one f can differ by more than these errors (`runs/mode_vs_pile/`: the same pile run in two modes keeps its flow, while piles differ by 12 %), so where an f has several seeds their scatter is the better measure, and the slopes' errors are scaled by the scatter about the line. The paper gives ≈ 182 particles/s at f = 0 without saying which; the comparison table above fits all three.\n");
     let _ = writeln!(
         md,
         "| f | (A) fit (1/s) | (B) Σ(s−1)/Στ (1/s) | (C) Σs/Στ (1/s) |"
@@ -1871,12 +1873,12 @@ mod tests {
             mts_note(&[run("6", "1"), run("0", "10"), run("25", "1")]),
             None
         );
-        // k = 10 at f <= 6: the compared setting or below it; named for the flow bias found at
-        // paper length, but not listed as beyond the compared error.
+        // k = 10 at f <= 6: the compared setting or below it; named for what the paper-length
+        // comparison found, but not listed as beyond the compared error.
         let note = mts_note(&[run("6", "10"), run("4", "10"), run("25", "1")]).unwrap();
         assert!(
             note.starts_with("**Note:** 2 of 3 runs use the multiple-time-step mode")
-                && note.contains("lower with k = 10 by 12 %")
+                && note.contains("the difference is the piles'")
                 && !note.contains("k·f"),
             "{note}"
         );
