@@ -1585,7 +1585,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         md,
         "\n### Average avalanche flow: three readings of \"size / mean duration\"\n"
     );
-    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2; the errors of (B) and (C) are those of a ratio of sums over independent avalanches, pooled over the runs of each f. They leave out that a pile keeps its own flow for a whole run: two piles of one f can differ by more than these errors (`runs/mode_vs_pile/`: the same pile run in two modes keeps its flow, while piles differ by 12 %), so where an f has several seeds their scatter is the better measure, and the slopes' errors are scaled by the scatter about the line. The paper gives ≈ 182 particles/s at f = 0 without saying which; the comparison table above fits all three.\n");
+    let _ = writeln!(md, "Durations run from the first to the last outflow event, so an avalanche of s grains spans s − 1 gaps. (A) the inverse slope of ⟨τ⟩(s) = a + s/Φ (least squares over s ≥ 2, the `summary.json` value); (B) Σ(s − 1)/Στ over s ≥ 2 (grains per gap-time); (C) Σs/Στ over s ≥ 2; the errors of (B) and (C) are those of a ratio of sums over independent avalanches, pooled over the runs of each f. They leave out that a pile keeps its own flow for a whole run: two piles of one f can differ by more than these errors (`runs/mode_vs_pile/`: a pile keeps its flow in either mode, the grains the sticky bottom froze on its last three diameters set it, and single runs of one f differ by up to 27 %), so where an f has several seeds their scatter is the better measure, and the slopes' errors are scaled by the scatter about the line. The paper gives ≈ 182 particles/s at f = 0 without saying which; the comparison table above fits all three.\n");
     let _ = writeln!(
         md,
         "| f | (A) fit (1/s) | (B) Σ(s−1)/Στ (1/s) | (C) Σs/Στ (1/s) |"
@@ -1857,7 +1857,7 @@ mod tests {
     }
 
     #[test]
-    fn held_forces_are_named_for_the_flow_bias_and_beyond_the_compared_setting() {
+    fn held_forces_are_named_with_the_mode_comparison_and_beyond_the_compared_setting() {
         let run = |f: &str, k: &str| {
             Run::new(
                 format!("f{f}_k{k}"),
