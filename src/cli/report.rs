@@ -423,8 +423,8 @@ fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64,
 
 /// The multiple-time-step setting compared with the exact mode by pile statistics
 /// (`docs/multiple_time_step.md`): k = 10 at f = 6.
-const MTS_VALIDATED_K: f64 = 10.0;
-const MTS_VALIDATED_F: f64 = 6.0;
+const MTS_COMPARED_K: f64 = 10.0;
+const MTS_COMPARED_F: f64 = 6.0;
 
 /// The note on runs that hold their magnetic forces (k > 1 at f > 0).
 ///
@@ -442,7 +442,7 @@ const MTS_VALIDATED_F: f64 = 6.0;
 /// compared setting's; above it, the error is larger by about k·f/60. Neither kind of run was
 /// itself compared with the exact mode.
 fn mts_note(runs: &[Run]) -> Option<String> {
-    let budget = MTS_VALIDATED_K * MTS_VALIDATED_F;
+    let budget = MTS_COMPARED_K * MTS_COMPARED_F;
     let (mut held, mut within, mut beyond) = (0, Vec::new(), Vec::new());
     for r in runs {
         let (f, k) = (r.num("f"), r.num("magnetic_refresh_interval"));
@@ -450,7 +450,7 @@ fn mts_note(runs: &[Run]) -> Option<String> {
             continue;
         }
         held += 1;
-        if f <= MTS_VALIDATED_F {
+        if f <= MTS_COMPARED_F {
             continue;
         }
         if k * f <= budget {
@@ -464,8 +464,8 @@ fn mts_note(runs: &[Run]) -> Option<String> {
     }
     let mut note = format!(
         "**Note:** {held} of {} runs use the multiple-time-step mode (magnetic forces held for k \
-         steps). It was compared with the exact mode at f = {MTS_VALIDATED_F} with k = \
-         {MTS_VALIDATED_K} only (`docs/multiple_time_step.md`). Over 2000 insertions (four seeds \
+         steps). It was compared with the exact mode at f = {MTS_COMPARED_F} with k = \
+         {MTS_COMPARED_K} only (`docs/multiple_time_step.md`). Over 2000 insertions (four seeds \
          per mode) the angle, roughness and flow agreed within 2σ. At paper length (two seeds per \
          mode, `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do; the \
          k = 10 runs' avalanche flow was 12 % below the exact runs' (9 combined σ), but one pile \
@@ -479,7 +479,7 @@ fn mts_note(runs: &[Run]) -> Option<String> {
     if !within.is_empty() {
         let _ = write!(
             note,
-            " {} of {} runs hold them at f > {MTS_VALIDATED_F} with k·f ≤ {budget}, an error no \
+            " {} of {} runs hold them at f > {MTS_COMPARED_F} with k·f ≤ {budget}, an error no \
              larger than the compared setting's, but were not compared with the exact mode \
              themselves: {}.",
             within.len(),
