@@ -422,18 +422,21 @@ fn transition_by_size_gamma(gammas: &[(f64, f64, f64)]) -> (String, Option<(f64,
 }
 
 /// The multiple-time-step setting compared with the exact mode by pile statistics
-/// (`docs/multiple_time_step.md`): k = 10 at f = 6.
+/// (`docs/multiple_time_step.md`): k = 10, at f = 2, 4 and 6 (paper length) and at f = 6 over
+/// 2000 insertions; f = 6 is the largest compared f, whose held-force error is the budget.
 const MTS_COMPARED_K: f64 = 10.0;
 const MTS_COMPARED_F: f64 = 6.0;
 
 /// The note on runs that hold their magnetic forces (k > 1 at f > 0).
 ///
 /// At the compared setting (k = 10, f = 6) the 2000-insertion test (four seeds per mode) found the
-/// angle, roughness and flow within two combined errors. At paper length (two seeds per mode,
-/// `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do; the flows of
-/// the k = 10 runs were 12 % below the exact runs', but one pile run in both modes gives the same
-/// flow in both (`runs/mode_vs_pile/`), so that is the piles' difference, not the mode's. The
-/// note says so for every held run, because the runs' own flow errors leave that spread out.
+/// angle, roughness and flow within two combined errors. At paper length (`runs/exact-v3/`: two
+/// exact seeds at f = 6, one at f = 2 and at f = 4, beside two k = 10 seeds each) the angle and
+/// roughness differ by no more than the seeds do; the flows differ either way (the exact runs
+/// 12 % above the k = 10 runs at f = 6, below or at them at f = 2 and 4), and one pile run in
+/// both modes gives the same flow in both (`runs/mode_vs_pile/`), so that is the piles'
+/// difference, not the mode's. The note says so for every held run, because the runs' own flow
+/// errors leave that spread out.
 ///
 /// Above f = 6: a held force's error in units of the grain's weight is proportional to f and to
 /// the RMS age of the held force, √((k − 1)(2k − 1)/6) steps (`runs/mts_force_error/`: 4.1 times
@@ -464,14 +467,16 @@ fn mts_note(runs: &[Run]) -> Option<String> {
     }
     let mut note = format!(
         "**Note:** {held} of {} runs use the multiple-time-step mode (magnetic forces held for k \
-         steps). It was compared with the exact mode at f = {MTS_COMPARED_F} with k = \
-         {MTS_COMPARED_K} only (`docs/multiple_time_step.md`). Over 2000 insertions (four seeds \
-         per mode) the angle, roughness and flow agreed within 2σ. At paper length (two seeds per \
-         mode, `runs/exact-v3/`) the angle and roughness differ by no more than the seeds do; the \
-         k = 10 runs' avalanche flow was 12 % below the exact runs' (9 combined σ), but one pile \
-         run in both modes gives the same flow in both (`runs/mode_vs_pile/`): the difference is \
-         the piles', which keep their flow for a whole run, so **a run's flow varies from pile to \
-         pile by more than its error bar says**. A held force's \
+         steps). It was compared with the exact mode with k = {MTS_COMPARED_K} only, at f ≤ \
+         {MTS_COMPARED_F} (`docs/multiple_time_step.md`). Over 2000 insertions at f = 6 (four \
+         seeds per mode) the angle, roughness and flow agreed within 2σ. At paper length \
+         (`runs/exact-v3/`: exact runs at f = 2, 4 and 6 beside two k = 10 seeds each) the angle \
+         and roughness differ by no more than the seeds do; the avalanche flows differ either way \
+         (at f = 6 the k = 10 runs' was 12 % below the exact runs', 9 combined σ; at f = 2 and 4 \
+         the exact runs' lay below or at the k = 10 seeds'), and one pile run in both modes gives \
+         the same flow in both (`runs/mode_vs_pile/`): the difference is the piles', which keep \
+         their flow for a whole run, so **a run's flow varies from pile to pile by more than its \
+         error bar says**. A held force's \
          error, in units of the grain's weight, is proportional to f and grows with k, more \
          slowly than k below k = 10 (`runs/mts_force_error/`).",
         runs.len()
