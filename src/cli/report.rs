@@ -431,10 +431,10 @@ const MTS_COMPARED_F: f64 = 6.0;
 ///
 /// At the compared setting (k = 10, f = 6) the 2000-insertion test (four seeds per mode) found the
 /// angle, roughness and flow within two combined errors. At paper length (`runs/exact-v3/`: two
-/// exact seeds at f = 6, one at f = 2 and at f = 4, beside two k = 10 seeds each) the angle and
-/// roughness differ by no more than the seeds do; the flows differ either way (the exact runs
-/// 12 % above the k = 10 runs at f = 6, below or at them at f = 2 and 4), and one pile run in
-/// both modes gives the same flow in both (`runs/mode_vs_pile/`), so that is the piles'
+/// exact seeds at f = 6, one at f = 2 and at f = 4, beside two or three k = 10 seeds each) the
+/// angle and roughness differ by no more than the seeds do; the flows differ either way (the
+/// exact runs 12 % above the k = 10 runs at f = 6, below or at them at f = 2 and 4), and one pile
+/// run in both modes gives the same flow in both (`runs/mode_vs_pile/`), so that is the piles'
 /// difference, not the mode's. The note says so for every held run, because the runs' own flow
 /// errors leave that spread out.
 ///
@@ -470,8 +470,8 @@ fn mts_note(runs: &[Run]) -> Option<String> {
          steps). It was compared with the exact mode with k = {MTS_COMPARED_K} only, at f ≤ \
          {MTS_COMPARED_F} (`docs/multiple_time_step.md`). Over 2000 insertions at f = 6 (four \
          seeds per mode) the angle, roughness and flow agreed within 2σ. At paper length \
-         (`runs/exact-v3/`: exact runs at f = 2, 4 and 6 beside two k = 10 seeds each) the angle \
-         and roughness differ by no more than the seeds do; the avalanche flows differ either way \
+         (`runs/exact-v3/`: exact runs at f = 2, 4 and 6 beside k = 10 seeds of the same f) the \
+         angle and roughness differ by no more than the seeds do; the avalanche flows differ either way \
          (at f = 6 the k = 10 runs' was 12 % below the exact runs', 9 combined σ; at f = 2 and 4 \
          the exact runs' lay below or at the k = 10 seeds'), and one pile run in both modes gives \
          the same flow in both (`runs/mode_vs_pile/`): the difference is the piles', which keep \
