@@ -15,8 +15,8 @@ high-flow one). Coordinates below are (x - L, y) in mean diameters D; y = 0 is t
 * exactbase_nounder: exactbase without its two grains frozen under the bottom, (-1.74, -0.50)
   and (-0.17, -0.46).
 
-The moved grain is checked not to overlap any other (the bases' own grains overlap by their
-contact deformation, under 0.001 D). Run from the repository root:
+A moved or spliced-in grain is checked not to overlap the grains of the other base (each base's
+own grains overlap by their contact deformation, under 0.001 D). Run from the repository root:
 python3 runs/outlet_corner/make_corners.py"""
 import math
 import os
@@ -41,10 +41,11 @@ def find(grains, dx, y):
 
 
 def write(name, grains, header, base, placed=()):
-    """Writes a base; a grain in `placed` (put there by hand) must not overlap any other."""
+    """Writes a base; the grains in `placed` (put there by hand or spliced in) must not overlap
+    any of the others (among themselves they keep their own base's contacts)."""
     for a in placed:
         for b in grains:
-            if b is not a:
+            if all(b is not p for p in placed):
                 gap = math.hypot(a[0] - b[0], a[1] - b[1]) - a[2] - b[2]
                 assert gap >= 0.0, (name, a, b, gap / D)
     os.makedirs(f"{OUT}/{name}", exist_ok=True)

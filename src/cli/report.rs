@@ -471,10 +471,10 @@ fn mts_note(runs: &[Run]) -> Option<String> {
          {MTS_COMPARED_F} (`docs/multiple_time_step.md`). Over 2000 insertions at f = 6 (four \
          seeds per mode) the angle, roughness and flow agreed within 2σ. At paper length \
          (`runs/exact-v3/`: exact runs at f = 2, 4 and 6 beside k = 10 seeds of the same f) the \
-         angle and roughness differ by no more than the seeds do; the avalanche flows differ either way \
-         (at f = 6 the k = 10 runs' was 12 % below the exact runs', 9 combined σ; at f = 2 and 4 \
-         the exact runs' lay below or at the k = 10 seeds'), and one pile run in both modes gives \
-         the same flow in both (`runs/mode_vs_pile/`): the difference is the piles', which keep \
+         angle and roughness differ by no more than the seeds do; the avalanche flows differ \
+         either way (at f = 6 the k = 10 runs' was 12 % below the exact runs', 9 combined σ; at \
+         f = 2 and 4 the exact runs' lay below or at the k = 10 seeds'), and one pile run in both \
+         modes gives the same flow in both (`runs/mode_vs_pile/`): the difference is the piles', which keep \
          their flow for a whole run, so **a run's flow varies from pile to pile by more than its \
          error bar says**. A held force's \
          error, in units of the grain's weight, is proportional to f and grows with k, more \
