@@ -498,9 +498,141 @@ fn status_tells_the_state_of_each_run() {
     assert_eq!(out.status.code(), Some(2));
 }
 
+/// `magpile flow` on a fabricated run folder whose flows are known exactly: avalanches of
+/// s = 2..=11 grains whose events are 100 steps apart, at a time step of 10 µs (config.txt),
+/// so every avalanche has τ = (s − 1)·1 ms: flow (A) = (B) = 1000 /s with a zero error, and
+/// (C) = Σs/Σ(s − 1)·1000.
+#[test]
+fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
+    let dir = tmp("flow").join("run");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("config.txt"),
+        "# magpile 0.2.1 configuration (set b); rerun with --param NAME=VALUE\n\
+         seed = 7\ntime_step = 0.00001\nforce_ratio = 4\n",
+    )
+    .unwrap();
+    let mut outflow = String::from("particle_id,step\n");
+    for (i, s) in (2u64..=11).enumerate() {
+        // Starts 10 000 steps apart: every gap between avalanches is above 3000 steps.
+        let start = 10_000 * (i as u64 + 1);
+        for e in 0..s {
+            outflow += &format!("{},{}\n", 100 * i as u64 + e, start + 100 * e);
+        }
+    }
+    std::fs::write(dir.join("outflow.csv"), &outflow).unwrap();
+    // The steady state from step 30 000: the avalanches of s = 4..=11 (Σs = 60, Σ(s − 1) = 52).
+    std::fs::write(
+        dir.join("summary.json"),
+        "{\n  \"set\": \"b\",\n  \"steps\": 200000,\n  \"steady_state_start_step\": 30000\n}\n",
+    )
+    .unwrap();
+    // D̄ = 0.8 mm and L = 51.25 D̄ (the defaults): two frozen grains within 3 D̄ of the end (one
+    // under the bottom's level), one frozen farther back, one free grain near the end.
+    let (d, l) = (0.8e-3, 51.25 * 0.8e-3);
+    let grain = |x: f64, y: f64, frozen: u8| {
+        format!("{:e} {:e} {:e} {frozen}\n", l + x * d, y * d, d / 2.0)
+    };
+    let final_state = String::from("# x y r frozen\n")
+        + &grain(-2.5, 0.5, 1)
+        + &grain(-4.0, 0.5, 1)
+        + &grain(-1.0, 1.4, 0)
+        + &grain(0.2, -0.47, 1);
+    std::fs::write(dir.join("final.txt"), final_state).unwrap();
+
+    let flow = |args: &[&str]| {
+        let out = magpile().arg("flow").args(args).arg(&dir).output().unwrap();
+        assert_ok(&out);
+        String::from_utf8_lossy(&out.stdout).into_owned()
+    };
+    let text = flow(&[]);
+    assert!(
+        text.contains("f = 4, set b, seed 7, k = 1, finished (200000 steps)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[30000, 100001) (from the steady state's start): 8, 8 of size ≥ 2"),
+        "{text}"
+    );
+    assert!(
+        text.contains("flow (A), inverse slope of ⟨τ⟩(s) over s ≥ 2: 1000 ± 0 /s"),
+        "{text}"
+    );
+    assert!(
+        text.contains("flow (B), Σ(s − 1)/Στ over s ≥ 2: 1000 ± 0 /s (8 avalanches)"),
+        "{text}"
+    );
+    // 60/52·1000 = 1153.8; the spread of s/τ about the ratio gives its error.
+    assert!(
+        text.contains("flow (C), Σs/Στ over s ≥ 2: 1154 ±"),
+        "{text}"
+    );
+    assert!(text.contains("within 3 D̄ of the bottom's end"), "{text}");
+    assert!(
+        text.contains(": 2\n    -2.500 +0.500 1.000\n    +0.200 -0.470 1.000\n"),
+        "{text}"
+    );
+    // From step 20 000 (s = 3..=11), in two parts by start step: [20000, 60000) holds the
+    // avalanches starting at 20 000, 30 000, 40 000 and 50 000, the second part the other five.
+    let text = flow(&["--parts", "2", "--from", "20000", "--corner-width", "5"]);
+    assert!(
+        text.contains("[20000, 100001) (from --from): 9, 9 of size ≥ 2"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[20000, 60000): 1000 ± 0 /s (4 avalanches)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[60000, 100001): 1000 ± 0 /s (5 avalanches)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("within 5 D̄ of the bottom's end") && text.contains(": 3\n"),
+        "{text}"
+    );
+
+    // A run still going: no summary.json, a last line being written (no newline yet). The
+    // partial line and the last avalanche (it may still grow) are left out.
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    std::fs::write(dir.join("outflow.csv"), outflow.clone() + "5000,1200").unwrap();
+    let text = flow(&["--parts", "1"]);
+    assert!(
+        text.contains("set b, seed 7, k = 1, not finished"),
+        "{text}"
+    );
+    assert!(
+        text.contains("(no steady state known yet: the whole record): 9, 9 of size ≥ 2"),
+        "{text}"
+    );
+    assert!(!text.contains("parts of equal step width"), "{text}");
+
+    // Bad input: exit 2 with the reason, nothing printed for the other folders.
+    std::fs::write(
+        dir.join("outflow.csv"),
+        outflow.replace("\n1,10100\n", "\n1;10100\n"),
+    )
+    .unwrap();
+    let out = magpile().arg("flow").arg(&dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("outflow.csv:3: not PARTICLE_ID,STEP"));
+    assert!(out.stdout.is_empty());
+    for args in [
+        &["flow"][..],
+        &["flow", "--parts", "0", "x"],
+        &["flow", "--from", "5", "--to", "5", "x"],
+        &["flow", "--corner-width", "-1", "x"],
+        &["flow", "--frm", "5", "x"],
+        &["flow", "no/such/run"],
+    ] {
+        let out = magpile().args(args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2), "{args:?}");
+    }
+}
+
 #[test]
 fn every_command_answers_help() {
-    for command in ["run", "sweep", "report", "surface", "status"] {
+    for command in ["run", "sweep", "report", "surface", "status", "flow"] {
         for flag in ["--help", "-h"] {
             let out = magpile().args([command, flag]).output().unwrap();
             assert_ok(&out);

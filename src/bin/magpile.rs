@@ -17,6 +17,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+#[path = "../cli/flow.rs"]
+mod flow;
 #[path = "../cli/plot.rs"]
 mod plot;
 #[path = "../cli/report.rs"]
@@ -54,6 +56,16 @@ USAGE
   magpile status DIR...           the state of every run under DIR (or of DIR itself): done,
                                   running (and by which process), stopped with a checkpoint to
                                   resume from, or a stale lock; steps reached of the run's total
+  magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] RUN_DIR...
+                                  a run's average avalanche flow from its outflow.csv (also
+                                  while it runs): readings (A) 1/slope of <tau>(s), (B)
+                                  sum(s-1)/sum(tau), (C) sum(s)/sum(tau), over the avalanches
+                                  starting at or after --from and before --to (default: from
+                                  the steady state's start, or over the whole record; a run
+                                  not finished leaves out its last avalanche), (B) in N parts
+                                  of equal step width [3], and
+                                  the outlet corner: the frozen grains of final.txt within W
+                                  mean diameters of the bottom's end [3]
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -101,7 +113,7 @@ fn main() -> ExitCode {
         None => quick_default(),
         // `magpile COMMAND --help` (or -h) anywhere among a command's arguments: the usage,
         // which covers every command, instead of an "unknown option" error.
-        Some("run" | "surface" | "sweep" | "report" | "status")
+        Some("run" | "surface" | "sweep" | "report" | "status" | "flow")
             if args[1..].iter().any(|a| a == "--help" || a == "-h") =>
         {
             print!("{USAGE}");
@@ -112,6 +124,7 @@ fn main() -> ExitCode {
         Some("sweep") => sweep(&args[1..]),
         Some("report") => report_command(&args[1..]),
         Some("status") => status_command(&args[1..]),
+        Some("flow") => flow_command(&args[1..]),
         Some("help" | "--help" | "-h") => {
             print!("{USAGE}");
             Ok(())
@@ -851,6 +864,66 @@ fn run_state(dir: &std::path::Path) -> String {
         (None, true) => format!("stopped at {progress}; resumes from its last checkpoint"),
         (None, false) => format!("not complete ({progress}), no checkpoint: starts again"),
     }
+}
+
+/// `magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] RUN_DIR...`.
+fn flow_command(args: &[String]) -> Result<(), Failure> {
+    let mut opts = flow::FlowOptions {
+        from_step: None,
+        to_step: None,
+        parts: 3,
+        corner_width_d: 3.0,
+    };
+    let mut dirs = Vec::new();
+    let mut it = args.iter();
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .cloned()
+                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
+        };
+        match a.as_str() {
+            "--from" => opts.from_step = Some(parse_num("--from", &value("--from")?)?),
+            "--to" => opts.to_step = Some(parse_num("--to", &value("--to")?)?),
+            "--parts" => opts.parts = parse_num("--parts", &value("--parts")?)?,
+            "--corner-width" => {
+                opts.corner_width_d = parse_num("--corner-width", &value("--corner-width")?)?
+            }
+            d if !d.starts_with("--") => dirs.push(PathBuf::from(d)),
+            other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
+        }
+    }
+    if dirs.is_empty() {
+        return Err(Failure::Usage(
+            "flow needs a run folder (or several)".into(),
+        ));
+    }
+    if opts.parts == 0 {
+        return Err(Failure::Usage("--parts must be at least 1".into()));
+    }
+    if !(opts.corner_width_d.is_finite() && opts.corner_width_d >= 0.0) {
+        return Err(Failure::Usage(
+            "--corner-width must be a finite number >= 0 (mean diameters)".into(),
+        ));
+    }
+    if let (Some(from), Some(to)) = (opts.from_step, opts.to_step) {
+        if to <= from {
+            return Err(Failure::Usage(format!(
+                "--to ({to}) must be above --from ({from})"
+            )));
+        }
+    }
+    // Every folder is read before anything is printed: a bad one stops the command with its
+    // reason instead of leaving half a listing.
+    let texts = dirs
+        .iter()
+        .map(|d| flow::flow_text(d, &opts))
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(Failure::Input)?;
+    for t in texts {
+        print!("{t}");
+    }
+    Ok(())
 }
 
 fn report_command(args: &[String]) -> Result<(), Failure> {

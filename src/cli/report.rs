@@ -76,6 +76,16 @@ impl Run {
         .collect()
     }
 
+    /// The run's configuration from its `config.txt`, or why it could not be read.
+    pub fn config(&self) -> Result<&Config, &String> {
+        self.config.as_ref()
+    }
+
+    /// The run's final state from its `final.txt`, or why it could not be read.
+    pub fn final_state(&self) -> Result<&snapshot::Snapshot, &String> {
+        self.final_state.as_ref()
+    }
+
     /// The bottom's length L (m), from `config.txt` (NaN when it cannot be read).
     fn bottom_length_m(&self) -> f64 {
         self.config.as_ref().map_or(f64::NAN, |c| c.bottom_length())
