@@ -15,6 +15,14 @@ high-flow one). Coordinates below are (x - L, y) in mean diameters D; y = 0 is t
 * exactbase_nounder: exactbase without its two grains frozen under the bottom, (-1.74, -0.50)
   and (-0.17, -0.46).
 
+Twenty-first session, the test of the reading "high-flow corners have their last two top grains
+1.0-1.2 D apart":
+* k10base_edgetop_close: k10base_edgetop with its second-last top grain moved from -1.42 to
+  -1.10 (same height), 1.10 D before the last one at 0 (low-flow corner made "close").
+* exactbase_wide: exactbase with its second-last top grain moved from -0.97 to -1.21 (same
+  height), 1.42 D before the last one at +0.21, the gap of k10base_edgetop (high-flow corner made
+  "wide").
+
 A moved or spliced-in grain is checked not to overlap the grains of the other base (each base's
 own grains overlap by their contact deformation, under 0.001 D). Run from the repository root:
 python3 runs/outlet_corner/make_corners.py"""
@@ -72,3 +80,13 @@ write("k10base_exactlast2", k10_left + exact_right, "k10base left of L - 2 D, ex
 under = [find(exact, -1.74, -0.50), find(exact, -0.17, -0.46)]
 write("exactbase_nounder", [g for g in exact if all(g is not u for u in under)],
       "exactbase without its grains under the bottom at -1.74 and -0.17 D", "exactbase")
+# The two tests below start from k10base_edgetop's grains and from exactbase.
+edgetop = [moved] + [g for g in k10 if g is not mid and g is not top]
+second = find(edgetop, -1.42, 0.48)
+closer = [L - 1.10 * D, second[1], second[2]]
+write("k10base_edgetop_close", [g for g in edgetop if g is not second] + [closer],
+      "k10base_edgetop with its top grain at -1.42 D moved to -1.10 D", "k10base", placed=[closer])
+esecond = find(exact, -0.97, 0.52)
+wider = [etop[0] - 1.42 * D, esecond[1], esecond[2]]
+write("exactbase_wide", [g for g in exact if g is not esecond] + [wider],
+      "exactbase with its top grain at -0.97 D moved to -1.21 D", "exactbase", placed=[wider])
