@@ -8,8 +8,11 @@ within 3 D-bar of the bottom's end. A run's relative flow is its flow (B) over t
 runs at its f; only f with at least two runs count. Printed: each run's gap between its last two
 top grains and its relative flow, sorted by gap; the mean relative flow inside and outside the
 band 1.0 <= gap <= 1.2 (fixed before this check, from the rebuilds) with a one-sided permutation
-p-value (20000 shuffles of the relative flows, seed 1); the same without the two f = 6 seed-1
-piles whose bases the rebuilds came from; and rank correlations of other corner features.
+p-value (20000 shuffles of the relative flows among the runs of each f, seed 1; every p below is
+of such shuffles); the same without the two f = 6 seed-1
+piles whose bases the rebuilds came from; the same band test for the angle of repose and the
+roughness relative to their f's mean (two-sided); their correlation with the relative flow; and
+rank correlations of other corner features.
 
 Usage: python3 runs/outlet_corner/corner_vs_flow.py [RUN_DIR...]
 (MAGPILE names the binary; default target/release/magpile)."""
@@ -27,35 +30,62 @@ for d in dirs:
     flow_b = float(re.search(r"flow \(B\)[^:]*: (\d+(?:\.\d+)?) ±", text).group(1))
     grains = [tuple(map(float, m)) for m in re.findall(r"^\s+([-+]\d+\.\d+) ([-+]\d+\.\d+) (\d+\.\d+)$", text, re.M)]
     tops = sorted(x for x, y, _ in grains if y > 0)
+    summary = open(os.path.join(d, "summary.json")).read()
+    value = lambda key: float(re.search(rf'"{key}": ([-0-9.e+]+)', summary).group(1))
     runs.append(dict(dir=d, f=f, flow=flow_b, gap=tops[-1] - tops[-2], last=tops[-1],
+                     angle=value("angle_of_repose_deg"), roughness=value("roughness_d"),
                      under=sum(1 for _, y, _ in grains if y < 0),
                      beyond=sum(1 for x, y, _ in grains if x > 0 and y < 0)))
 by_f = defaultdict(list)
 for r in runs:
     by_f[r["f"]].append(r["flow"])
 sel = [r for r in runs if len(by_f[r["f"]]) > 1]
-for r in sel:
-    r["rel"] = r["flow"] / (sum(by_f[r["f"]]) / len(by_f[r["f"]]))
 mean = lambda v: sum(v) / len(v)
+for r in sel:
+    same_f = [q for q in sel if q["f"] == r["f"]]
+    r["rel"] = r["flow"] / mean([q["flow"] for q in same_f])
+    r["angle_excess"] = r["angle"] - mean([q["angle"] for q in same_f])
+    r["rel_roughness"] = r["roughness"] / mean([q["roughness"] for q in same_f])
 
 print(f"{'gap/D':>6} {'rel. flow':>9} {'last top/D':>10}  run")
 for r in sorted(sel, key=lambda r: r["gap"]):
     print(f"{r['gap']:6.2f} {r['rel']:9.3f} {r['last']:+10.2f}  {r['dir']}")
 
-def band_test(rs, label):
-    inside = [r["rel"] for r in rs if 1.0 <= r["gap"] <= 1.2]
-    outside = [r["rel"] for r in rs if not 1.0 <= r["gap"] <= 1.2]
+def shuffle_within_f(values, rs, rng):
+    """Permutes `values` (one per run of `rs`) among the runs of the same f only: the null
+    hypothesis that at each f it is chance which run got which value. (Shuffling across f would
+    treat the runs as 22 independent draws, but the relative values of one f share their mean:
+    two runs at one f are mirror images about it.)"""
+    out = list(values)
+    for f in set(r["f"] for r in rs):
+        idx = [i for i, r in enumerate(rs) if r["f"] == f]
+        vals = [out[i] for i in idx]
+        rng.shuffle(vals)
+        for i, v in zip(idx, vals):
+            out[i] = v
+    return out
+
+
+def band_test(rs, label, key="rel", one_sided=True):
+    inside = [r[key] for r in rs if 1.0 <= r["gap"] <= 1.2]
+    outside = [r[key] for r in rs if not 1.0 <= r["gap"] <= 1.2]
     diff = mean(inside) - mean(outside)
-    rels, hits, rng = [r["rel"] for r in rs], 0, random.Random(1)
+    band = [1.0 <= r["gap"] <= 1.2 for r in rs]
+    hits, rng = 0, random.Random(1)
     for _ in range(20000):
-        rng.shuffle(rels)
-        hits += mean(rels[:len(inside)]) - mean(rels[len(inside):]) >= diff
+        values = shuffle_within_f([r[key] for r in rs], rs, rng)
+        d = mean([v for v, i in zip(values, band) if i]) - mean([v for v, i in zip(values, band) if not i])
+        hits += d >= diff if one_sided else abs(d) >= abs(diff)
     print(f"{label}: inside the band {len(inside)} runs, mean {mean(inside):.3f}; outside {len(outside)}, "
-          f"mean {mean(outside):.3f}; difference {diff:+.3f}, one-sided permutation p = {hits / 20000:.4f}")
+          f"mean {mean(outside):.3f}; difference {diff:+.3f}, {'one' if one_sided else 'two'}-sided "
+          f"permutation p = {hits / 20000:.4f}")
 
 print()
-band_test(sel, "all runs")
-band_test([r for r in sel if not (r["f"] == 6 and r["dir"].endswith("seed1"))], "without the two f = 6 seed-1 piles")
+band_test(sel, "relative flow, all runs")
+band_test([r for r in sel if not (r["f"] == 6 and r["dir"].endswith("seed1"))],
+          "relative flow, without the two f = 6 seed-1 piles")
+band_test(sel, "angle minus its f's mean (deg)", "angle_excess", one_sided=False)
+band_test(sel, "roughness over its f's mean", "rel_roughness", one_sided=False)
 
 def ranks(v):
     order = sorted(range(len(v)), key=lambda i: v[i])
@@ -76,11 +106,16 @@ def pearson(a, b):
         sum((x - ma) ** 2 for x in a) * sum((y - mb) ** 2 for y in b)) ** 0.5
 
 print()
+for key, words in [("angle_excess", "angle minus its f's mean"), ("rel_roughness", "roughness over its f's mean")]:
+    a, b = [r[key] for r in sel], [r["rel"] for r in sel]
+    rho, hits, rng = pearson(a, b), 0, random.Random(1)
+    for _ in range(20000):
+        hits += abs(pearson(a, shuffle_within_f(b, sel, rng))) >= abs(rho)
+    print(f"Pearson correlation of the relative flow with the {words}: {rho:+.2f} (two-sided permutation p = {hits / 20000:.4f})")
 for key, words in [("gap", "gap between the last two top grains"), ("last", "last top grain's x - L"),
                    ("under", "grains under the bottom's level"), ("beyond", "grains under the bottom's level beyond its end")]:
     a, b = ranks([r[key] for r in sel]), ranks([r["rel"] for r in sel])
     rho, hits, rng = pearson(a, b), 0, random.Random(1)
     for _ in range(20000):
-        rng.shuffle(b)
-        hits += abs(pearson(a, b)) >= abs(rho)
+        hits += abs(pearson(a, shuffle_within_f(b, sel, rng))) >= abs(rho)
     print(f"Spearman rank correlation of the relative flow with the {words}: {rho:+.2f} (two-sided p = {hits / 20000:.3f})")
