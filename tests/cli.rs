@@ -572,6 +572,16 @@ fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
         text.contains(": 2\n    -2.500 +0.500 1.000\n    +0.200 -0.470 1.000\n"),
         "{text}"
     );
+    // A --to beyond the record ends the range at the record's last avalanche.
+    let text = flow(&["--to", "18446744073709551615"]);
+    assert!(
+        text.contains("[30000, 100001) (from the steady state's start): 8,"),
+        "{text}"
+    );
+    assert!(
+        text.contains("[30000, 53333): 1000 ± 0 /s (3 avalanches)"),
+        "{text}"
+    );
     // From step 20 000 (s = 3..=11), in two parts by start step: [20000, 60000) holds the
     // avalanches starting at 20 000, 30 000, 40 000 and 50 000, the second part the other five.
     let text = flow(&["--parts", "2", "--from", "20000", "--corner-width", "5"]);

@@ -23,8 +23,8 @@ pub struct FlowOptions {
     /// First step of the range (steps): avalanches that start at or after it count. `None`:
     /// the run's steady-state start from its `summary.json`, or step 0 without one.
     pub from_step: Option<u64>,
-    /// End of the range (steps, exclusive): avalanches that start before it count. `None`: up
-    /// to the end of the record.
+    /// End of the range (steps, exclusive): avalanches that start before it count. `None`, or
+    /// a step beyond the record: up to the end of the record (the last avalanche's start).
     pub to_step: Option<u64>,
     /// Parts of equal step width the range is split into for flow (B) by part (≥ 1).
     pub parts: u64,
@@ -104,12 +104,12 @@ pub fn flow_text(dir: &Path, opts: &FlowOptions) -> Result<String, String> {
         None => (0, "no steady state known yet: the whole record"),
     };
     let last_start = avalanches.last().map_or(from, |a| a.start_step);
-    let to = opts.to_step.unwrap_or(last_start + 1);
-    let chosen: Vec<Avalanche> = avalanches
-        .iter()
-        .copied()
-        .filter(|a| a.start_step >= from && a.start_step < to)
-        .collect();
+    // A --to beyond the record ends at the record: the parts then split what was recorded.
+    let to = opts
+        .to_step
+        .map_or(last_start + 1, |t| t.min(last_start + 1))
+        .max(from);
+    let chosen = starting_in(&avalanches, from, to);
     let _ = writeln!(
         out,
         "  avalanches starting in steps [{from}, {to}) ({from_words}): {}, {} of size ≥ 2",
@@ -145,13 +145,11 @@ pub fn flow_text(dir: &Path, opts: &FlowOptions) -> Result<String, String> {
             opts.parts
         );
         for p in 0..opts.parts {
-            let lo = from + (to - from) * p / opts.parts;
-            let hi = from + (to - from) * (p + 1) / opts.parts;
-            let part: Vec<Avalanche> = chosen
-                .iter()
-                .copied()
-                .filter(|a| a.start_step >= lo && a.start_step < hi)
-                .collect();
+            // In u128: (to − from)·p may not fit in 64 bits for a --to near u64::MAX.
+            let split =
+                |q: u64| from + ((to - from) as u128 * q as u128 / opts.parts as u128) as u64;
+            let (lo, hi) = (split(p), split(p + 1));
+            let part = starting_in(&chosen, lo, hi);
             let _ = writeln!(
                 out,
                 "    [{lo}, {hi}): {}",
@@ -161,6 +159,15 @@ pub fn flow_text(dir: &Path, opts: &FlowOptions) -> Result<String, String> {
     }
     out.push_str(&corner_text(&run, opts.corner_width_d));
     Ok(out)
+}
+
+/// The avalanches that start at or after step `from` and before step `to`.
+fn starting_in(avalanches: &[Avalanche], from: u64, to: u64) -> Vec<Avalanche> {
+    avalanches
+        .iter()
+        .copied()
+        .filter(|a| a.start_step >= from && a.start_step < to)
+        .collect()
 }
 
 /// "Φ ± err /s (n avalanches)", or why there is none.
