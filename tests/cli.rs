@@ -749,6 +749,29 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
         "killed before the end"
     );
 
+    // `magpile flow` reads the outlet corner of a run not finished from its checkpoint. Frozen
+    // grains never move and the trajectory is the straight run's, so every frozen grain the
+    // checkpoint lists is in the straight run's final corner too.
+    let corner_lines = |dir: &std::path::Path| {
+        let out = magpile().arg("flow").arg(dir).output().unwrap();
+        assert_ok(&out);
+        let text = String::from_utf8_lossy(&out.stdout).into_owned();
+        let start = text.find("outlet corner").expect("a corner listing");
+        let lines: Vec<String> = text[start..].lines().skip(1).map(String::from).collect();
+        (text[start..].lines().next().unwrap().to_string(), lines)
+    };
+    let (head, at_checkpoint) = corner_lines(&killed);
+    assert!(
+        head.contains("frozen grains of checkpoint.bin (step "),
+        "{head}"
+    );
+    let (head, at_end) = corner_lines(&straight);
+    assert!(head.contains("frozen grains of final.txt"), "{head}");
+    assert!(!at_checkpoint.is_empty() && at_checkpoint.len() <= at_end.len());
+    for line in &at_checkpoint {
+        assert!(at_end.contains(line), "{line} not in {at_end:?}");
+    }
+
     // A corrupt checkpoint: a clear error, exit 2, and the file is left alone.
     let good = std::fs::read(&ckpt).unwrap();
     let mut bad = good.clone();
@@ -758,6 +781,15 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("truncated"), "{err}");
+    assert_eq!(std::fs::read(&ckpt).unwrap(), bad);
+    // `magpile flow` still gives the flows, and says why the corner is unknown.
+    let out = magpile().arg("flow").arg(&killed).output().unwrap();
+    assert_ok(&out);
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("outlet corner: unknown (") && text.contains("truncated"),
+        "{text}"
+    );
     assert_eq!(std::fs::read(&ckpt).unwrap(), bad);
 
     std::fs::write(&ckpt, &good).unwrap();

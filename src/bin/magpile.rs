@@ -697,6 +697,36 @@ struct Resumed {
     wall_seconds: f64,
 }
 
+/// The world stored in the payload of a run checkpoint (what `checkpoint::open` returns), and
+/// what follows it (the series marks and the run's cost so far).
+fn checkpoint_world(payload: &[u8]) -> Result<(World, &[u8]), String> {
+    let mut r = magpile::checkpoint::Reader::new(payload);
+    let m = |e: magpile::Error| e.to_string();
+    if r.u64("run checkpoint").map_err(m)? != RUN_CHECKPOINT_TAG {
+        return Err(
+            "the checkpoint was written by an earlier magpile, which kept the time \
+                    series inside it; resume it with that build"
+                .into(),
+        );
+    }
+    let len = r.u64("world").map_err(m)? as usize;
+    if len > payload.len() - 16 {
+        return Err("checkpoint is corrupt: world length".into());
+    }
+    let world = World::from_checkpoint(&payload[16..16 + len]).map_err(m)?;
+    Ok((world, &payload[16 + len..]))
+}
+
+/// The world of the run checkpoint file `path`, for reading its state (`magpile flow`).
+fn read_checkpoint_world(path: &std::path::Path) -> Result<World, String> {
+    let bytes = std::fs::read(path).map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+    let payload =
+        magpile::checkpoint::open(&bytes).map_err(|e| format!("{}: {e}", path.display()))?;
+    checkpoint_world(payload)
+        .map(|(world, _)| world)
+        .map_err(|e| format!("{}: {e}", path.display()))
+}
+
 /// Loads a run checkpoint and the series files it refers to, and rebuilds the observer by
 /// replaying the series. Nothing is changed on disk unless everything checks out.
 fn load_run_checkpoint(
@@ -715,25 +745,13 @@ fn load_run_checkpoint(
     let bytes = std::fs::read(path).map_err(|e| fail(format!("cannot read: {e}")))?;
     let payload = open(&bytes).map_err(|e| fail(e.to_string()))?;
     let m = |e: magpile::Error| fail(e.to_string());
-    let mut r = Reader::new(payload);
-    if r.u64("run checkpoint").map_err(m)? != RUN_CHECKPOINT_TAG {
-        return Err(fail(
-            "the checkpoint was written by an earlier magpile, which kept the time series \
-             inside it; resume it with that build"
-                .into(),
-        ));
-    }
-    let len = r.u64("world").map_err(m)? as usize;
-    if len > payload.len() - 16 {
-        return Err(fail("checkpoint is corrupt: world length".into()));
-    }
-    let world = World::from_checkpoint(&payload[16..16 + len]).map_err(m)?;
+    let (world, rest) = checkpoint_world(payload).map_err(fail)?;
     if format!("{:?}", world.config()) != format!("{cfg:?}") {
         return Err(fail(
             "the checkpoint belongs to a run with a different configuration".into(),
         ));
     }
-    let mut r = Reader::new(&payload[16 + len..]);
+    let mut r = Reader::new(rest);
     let marks = [
         Mark::load(&mut r).map_err(m)?,
         Mark::load(&mut r).map_err(m)?,

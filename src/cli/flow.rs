@@ -216,27 +216,57 @@ fn read_outflow(dir: &Path, finished: bool) -> Result<Vec<OutflowEvent>, String>
     Ok(events)
 }
 
-/// The frozen grains of the final state within `width_d` mean diameters of the bottom's end,
-/// by x: where each sits, (x − L)/D̄ and y/D̄, with its diameter in D̄.
+/// A grain's (x, y, diameter), in metres or in mean diameters.
+type Grain = (f64, f64, f64);
+
+/// The frozen grains of the run's last state within `width_d` mean diameters of the bottom's
+/// end, by x: where each sits, (x − L)/D̄ and y/D̄, with its diameter in D̄. The last state is
+/// `final.txt`, or for a run not finished its `checkpoint.bin` (the step it was written at is
+/// named).
 fn corner_text(run: &Run, width_d: f64) -> String {
-    let (config, snap) = match (run.config(), run.final_state()) {
-        (Ok(c), Ok(s)) => (c, s),
-        (Err(e), _) | (_, Err(e)) => return format!("  outlet corner: unknown ({e})\n"),
+    let config = match run.config() {
+        Ok(c) => c,
+        Err(e) => return format!("  outlet corner: unknown ({e})\n"),
     };
-    let Some(frozen) = &snap.frozen else {
-        return "  outlet corner: unknown (final.txt has no frozen column)\n".into();
+    // (x, y, diameter) of the frozen grains, and where they were read.
+    let grains: Result<(Vec<Grain>, String), String> = match run.final_state() {
+        Ok(snap) => match &snap.frozen {
+            Some(frozen) => Ok((
+                snap.disks
+                    .iter()
+                    .zip(frozen)
+                    .filter(|(_, &f)| f)
+                    .map(|(g, _)| (g.x, g.y, 2.0 * g.radius))
+                    .collect(),
+                "final.txt".into(),
+            )),
+            None => Err("final.txt has no frozen column".into()),
+        },
+        Err(e) if !run.dir.join("checkpoint.bin").exists() => Err(e.clone()),
+        Err(_) => crate::read_checkpoint_world(&run.dir.join("checkpoint.bin")).map(|w| {
+            (
+                w.particles()
+                    .iter()
+                    .filter(|p| p.frozen)
+                    .map(|p| (p.x, p.y, p.diameter))
+                    .collect(),
+                format!("checkpoint.bin (step {})", w.step_count()),
+            )
+        }),
+    };
+    let (grains, source) = match grains {
+        Ok(g) => g,
+        Err(e) => return format!("  outlet corner: unknown ({e})\n"),
     };
     let (bottom, d) = (config.bottom_length(), config.mean_diameter());
-    let mut corner: Vec<(f64, f64, f64)> = snap
-        .disks
-        .iter()
-        .zip(frozen)
-        .filter(|(g, &fr)| fr && g.x > bottom - width_d * d)
-        .map(|(g, _)| ((g.x - bottom) / d, g.y / d, 2.0 * g.radius / d))
+    let mut corner: Vec<Grain> = grains
+        .into_iter()
+        .filter(|g| g.0 > bottom - width_d * d)
+        .map(|(x, y, dia)| ((x - bottom) / d, y / d, dia / d))
         .collect();
     corner.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut out = format!(
-        "  outlet corner, frozen grains of final.txt within {width_d} D̄ of the bottom's end \
+        "  outlet corner, frozen grains of {source} within {width_d} D̄ of the bottom's end \
          ((x − L)/D̄, y/D̄, diameter/D̄; D̄ = {:.4} mm, L = {:.4} mm): {}\n",
         d * 1e3,
         bottom * 1e3,
