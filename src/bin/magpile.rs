@@ -63,9 +63,9 @@ USAGE
                                   starting at or after --from and before --to (default: from
                                   the steady state's start, or over the whole record; a run
                                   not finished leaves out its last avalanche), (B) in N parts
-                                  of equal step width [3], and
-                                  the outlet corner: the frozen grains of final.txt within W
-                                  mean diameters of the bottom's end [3]
+                                  of equal step width [3], and the outlet corner: the frozen
+                                  grains of final.txt (of checkpoint.bin for a run not
+                                  finished) within W mean diameters of the bottom's end [3]
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
