@@ -627,6 +627,10 @@ fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
     assert_eq!(out.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&out.stderr).contains("outflow.csv:3: not PARTICLE_ID,STEP"));
     assert!(out.stdout.is_empty());
+    std::fs::write(dir.join("outflow.csv"), "particle_id,step\n1,100\n2,50\n").unwrap();
+    let out = magpile().arg("flow").arg(&dir).output().unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("not in step order"));
     for args in [
         &["flow"][..],
         &["flow", "--parts", "0", "x"],

@@ -86,12 +86,19 @@ pub fn flow_text(dir: &Path, opts: &FlowOptions) -> Result<String, String> {
         }
     );
 
+    if let Err(e) = config {
+        let _ = writeln!(
+            out,
+            "  {e}: durations use the paper's time step of 5 µs, the corner is unknown"
+        );
+    }
     let events = read_outflow(dir, finished)?;
     let options = AvalancheOptions {
         gap_threshold_steps: PAPER_GAP_THRESHOLD_STEPS,
         dt_s: run.time_step_s(),
     };
-    let mut avalanches = detect_avalanches(&events, &options).map_err(|e| e.to_string())?;
+    let mut avalanches = detect_avalanches(&events, &options)
+        .map_err(|e| format!("{}: {e}", dir.join("outflow.csv").display()))?;
     if !finished {
         avalanches.pop();
     }
