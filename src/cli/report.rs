@@ -10,8 +10,8 @@ use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_T
 use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
-    fit_stretched_exponential_histogram, mean_duration_per_size, size_distribution, FlowCount,
-    ScaledPoint, StretchedExponentialFit,
+    duration_size_exponent, fit_stretched_exponential_histogram, mean_duration_per_size,
+    size_distribution, FlowCount, ScaledPoint, StretchedExponentialFit,
 };
 use magpile::{Config, PaperSet};
 
@@ -1390,6 +1390,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "![sizes](fig3_sizes.svg) ![durations](fig3_durations.svg)\n"
     );
     let _ = writeln!(md, "![scaled sizes](fig6_scaled_sizes.svg) ![scaled durations](fig7_scaled_durations.svg) ![duration vs size](duration_vs_size.svg)\n");
+    let _ = writeln!(md, "The log-log slope of ⟨τ⟩(s) is a weighted line through (ln s, ln⟨τ⟩(s)) over the sizes s ≥ 2, each size weighted by its avalanches over the relative variance of one duration pooled within its log bin (five per decade, widened to 10 degrees of freedom; `statistics::duration_size_exponent`), its error scaled by √(χ²/dof). (Until the twenty-first session each size was weighted by its own sample variance, which let a size seen twice with near-equal durations carry the fit: 0.87 ± 0.00 at f = 25 with two seeds.)\n");
     let _ = writeln!(md, "Fits of P(x) = P0·exp[−(x/x0)^γ] by maximum likelihood on 5 log bins per decade; dev/dof is the Poisson deviance per degree of freedom (≈ 1 when the form fits). The duration density is flat, with a hump at 2–15 ms, up to about one gap threshold (3000 steps, 15 ms at 5 µs: an avalanche of two grains lasts less than one gap by definition), a shape the stretched exponential cannot follow, so durations are also fitted over τ ≥ 3000 steps only. `examples/avalanche_gamma.rs` shows how γ at f = 0 moves with these choices (`runs/gamma/`).\n");
     let _ = writeln!(md, "| f | avalanches | size fit γ | size x0 | dev/dof | duration fit γ, τ > 0 | duration x0 (s) | dev/dof | duration fit γ, τ ≥ 3000 steps | dev/dof | log-log slope of ⟨τ⟩(s) |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
@@ -1471,14 +1472,11 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             .filter(|m| m.size >= 2 && m.mean_duration_s > 0.0)
             .map(|m| (m.size as f64, m.mean_duration_s, m.std_error_s))
             .collect();
-        let exponent = {
-            let pts: Vec<(f64, f64, f64)> = loglog
-                .iter()
-                .map(|&(s, t, e)| (s.ln(), t.ln(), if e > 0.0 { e / t } else { f64::NAN }))
-                .collect();
-            // τ ∝ s^slope: slope 1 means s ∝ τ, 1/2 means s ∝ τ².
-            weighted_line(&pts).map(|l| (l.1, l.2))
-        };
+        // τ ∝ s^slope: slope 1 means s ∝ τ, 1/2 means s ∝ τ² (weights from pooled variances,
+        // see `duration_size_exponent`).
+        let exponent = duration_size_exponent(av)
+            .ok()
+            .map(|e| (e.exponent, e.exponent_std_error));
         if f == 0.0 {
             gamma0 = sfit
                 .as_ref()

@@ -613,6 +613,122 @@ pub fn avalanche_flow_ratio(
     })
 }
 
+/// The exponent b of ⟨τ⟩(s) ∝ s^b: b = 1 for s ∝ τ (granular regime), ½ for s ∝ τ² (the
+/// paper's regime above f_c).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DurationSizeExponent {
+    /// The exponent b (dimensionless).
+    pub exponent: f64,
+    /// Standard error of b, scaled by √(χ²/dof) when the points scatter about the line by more
+    /// than their errors (dimensionless).
+    pub exponent_std_error: f64,
+    /// χ² per degree of freedom of the weighted fit (dimensionless): well above 1 when ⟨τ⟩(s)
+    /// is not one power law over the sizes used.
+    pub chi2_per_dof: f64,
+    /// Sizes used (points).
+    pub sizes_used: usize,
+}
+
+/// Degrees of freedom a pooled relative variance needs before it is used as a size's (the
+/// pool widens over neighbouring log bins until it has them).
+const EXPONENT_POOL_DOF: u64 = 10;
+
+/// The exponent of ⟨τ⟩(s) ∝ s^b from the avalanches of size ≥ 2 (those of size 1 last 0 s):
+/// a weighted least-squares line through (ln s, ln⟨τ⟩(s)) over the sizes with ⟨τ⟩(s) > 0.
+///
+/// Weights: ln⟨τ⟩(s) has the variance σ²_rel/n_s, n_s the avalanches of size s and σ²_rel the
+/// relative variance of one duration about its size's mean. σ²_rel is pooled over the sizes of
+/// a log bin (five per decade), widened over neighbouring bins until it has 10 degrees of
+/// freedom, because a size's own sample variance from two or three avalanches is too noisy to
+/// weight by: two avalanches of one size whose durations happen to differ by a step would get
+/// a near-zero error and carry the whole fit (as the report's per-size errors did before).
+/// Without any size seen twice, every size gets σ²_rel = 1 and the χ² scaling sets the error.
+///
+/// # Errors
+/// [`StatsError::TooFewPoints`] for fewer than 3 sizes; [`StatsError::Degenerate`] if they
+/// all have one size.
+pub fn duration_size_exponent(
+    avalanches: &[Avalanche],
+) -> Result<DurationSizeExponent, StatsError> {
+    let mut by_size: BTreeMap<u64, Vec<f64>> = BTreeMap::new();
+    for a in avalanches.iter().filter(|a| a.size >= 2) {
+        by_size.entry(a.size).or_default().push(a.duration_s);
+    }
+    let sizes: Vec<(u64, f64, &Vec<f64>)> = by_size
+        .iter()
+        .map(|(&s, v)| (s, v.iter().sum::<f64>() / v.len() as f64, v))
+        .filter(|(_, mean, _)| *mean > 0.0 && mean.is_finite())
+        .collect();
+    if sizes.len() < 3 {
+        return Err(StatsError::TooFewPoints {
+            needed: 3,
+            got: sizes.len(),
+        });
+    }
+    let bin = |s: u64| (5.0 * (s as f64).log10()).floor() as i64;
+    // Per log bin: Σ(τ/⟨τ⟩(s) − 1)² and its degrees of freedom Σ(n_s − 1).
+    let mut pool: BTreeMap<i64, (f64, u64)> = BTreeMap::new();
+    for (s, mean, v) in &sizes {
+        let e = pool.entry(bin(*s)).or_insert((0.0, 0));
+        e.0 += v.iter().map(|t| (t / mean - 1.0).powi(2)).sum::<f64>();
+        e.1 += v.len() as u64 - 1;
+    }
+    let (first, last) = (*pool.keys().next().unwrap(), *pool.keys().last().unwrap());
+    let total_dof: u64 = pool.values().map(|p| p.1).sum();
+    let relative_variance = |b: i64| -> f64 {
+        if total_dof == 0 {
+            return 1.0;
+        }
+        let mut k = 0;
+        loop {
+            let (ss, dof) = pool
+                .range(b - k..=b + k)
+                .fold((0.0, 0), |acc, (_, p)| (acc.0 + p.0, acc.1 + p.1));
+            if dof >= EXPONENT_POOL_DOF || (b - k <= first && b + k >= last) {
+                return if ss > 0.0 { ss / dof as f64 } else { f64::NAN };
+            }
+            k += 1;
+        }
+    };
+    let pts: Vec<(f64, f64, f64)> = sizes
+        .iter()
+        .map(|(s, mean, v)| {
+            let var = relative_variance(bin(*s));
+            // A pool of identical durations has no scatter: fall back to equal weights per
+            // avalanche rather than an infinite weight.
+            let w = if var.is_finite() && var > 0.0 {
+                v.len() as f64 / var
+            } else {
+                v.len() as f64
+            };
+            ((*s as f64).ln(), mean.ln(), w)
+        })
+        .collect();
+    let sw: f64 = pts.iter().map(|p| p.2).sum();
+    let xm = pts.iter().map(|p| p.2 * p.0).sum::<f64>() / sw;
+    let ym = pts.iter().map(|p| p.2 * p.1).sum::<f64>() / sw;
+    let sxx: f64 = pts.iter().map(|p| p.2 * (p.0 - xm).powi(2)).sum();
+    if sxx.is_nan() || sxx <= 0.0 {
+        return Err(StatsError::Degenerate("all avalanches have one size"));
+    }
+    let slope = pts
+        .iter()
+        .map(|p| p.2 * (p.0 - xm) * (p.1 - ym))
+        .sum::<f64>()
+        / sxx;
+    let chi2: f64 = pts
+        .iter()
+        .map(|p| p.2 * (p.1 - ym - slope * (p.0 - xm)).powi(2))
+        .sum();
+    let chi2_per_dof = chi2 / (pts.len() - 2) as f64;
+    Ok(DurationSizeExponent {
+        exponent: slope,
+        exponent_std_error: (1.0 / sxx).sqrt() * chi2_per_dof.max(1.0).sqrt(),
+        chi2_per_dof,
+        sizes_used: pts.len(),
+    })
+}
+
 // ---------------------------------------------------------------------------------------------
 // Stretched exponential fit
 // ---------------------------------------------------------------------------------------------
@@ -1466,6 +1582,61 @@ mod tests {
             (grains.flow_per_s - truth * 9145.0 / 8850.0).abs() < 3.0 * grains.flow_std_error_per_s,
             "{grains:?}"
         );
+    }
+
+    #[test]
+    fn duration_size_exponent_is_not_carried_by_one_lucky_size() {
+        // Avalanches of sizes 2..=60 with τ = 1 ms·s^0.6 times a scatter of ±20 % (a fixed
+        // pattern whose mean is 1, so every ⟨τ⟩(s) lies on the line): b = 0.6 to rounding.
+        let av = |size: u64, duration_s: f64| Avalanche {
+            size,
+            start_step: 0,
+            end_step: 0,
+            duration_steps: 0,
+            duration_s,
+        };
+        let line = |s: u64| 1e-3 * (s as f64).powf(0.6);
+        let mut list = Vec::new();
+        for s in 2..=60u64 {
+            for k in [0.8, 1.2, 0.9, 1.1] {
+                list.push(av(s, line(s) * k));
+            }
+        }
+        let fit = duration_size_exponent(&list).unwrap();
+        assert!((fit.exponent - 0.6).abs() < 1e-12, "{fit:?}");
+        assert_eq!(fit.sizes_used, 59);
+        // Add sizes 70 and 90 seen twice each, 40 % above and below the line, with durations
+        // one 5 µs step apart: their own sample errors are tiny, so weighting each size by its
+        // own variance would pull the line through them; the pooled variance does not.
+        let lucky = [(70u64, 1.4), (90, 0.6)];
+        for (s, k) in lucky {
+            list.push(av(s, line(s) * k));
+            list.push(av(s, line(s) * k + 5e-6));
+        }
+        let fit = duration_size_exponent(&list).unwrap();
+        // The two sizes carry 4 of the 240 avalanches' weight and pull b by 0.004 (computed
+        // by hand with the same pooling); 0.02 leaves room for rounding, while the naive
+        // weights (below) move b by more than 0.25.
+        assert!((fit.exponent - 0.6).abs() < 0.02, "{fit:?}");
+        let per_size = mean_duration_per_size(&list);
+        let pts: Vec<(f64, f64, f64)> = per_size
+            .iter()
+            .map(|m| {
+                let e = m.std_error_s / m.mean_duration_s;
+                ((m.size as f64).ln(), m.mean_duration_s.ln(), 1.0 / (e * e))
+            })
+            .collect();
+        let sw: f64 = pts.iter().map(|p| p.2).sum();
+        let xm = pts.iter().map(|p| p.2 * p.0).sum::<f64>() / sw;
+        let ym = pts.iter().map(|p| p.2 * p.1).sum::<f64>() / sw;
+        let naive = pts
+            .iter()
+            .map(|p| p.2 * (p.0 - xm) * (p.1 - ym))
+            .sum::<f64>()
+            / pts.iter().map(|p| p.2 * (p.0 - xm).powi(2)).sum::<f64>();
+        assert!((naive - 0.6).abs() > 0.25, "naive weights gave {naive}");
+        // Fewer than three sizes: an error, not a number.
+        assert!(duration_size_exponent(&list[..8]).is_err());
     }
 
     #[test]
