@@ -11,7 +11,8 @@ use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
     duration_size_exponent, fit_stretched_exponential_histogram, mean_duration_per_size,
-    size_distribution, FlowCount, ScaledPoint, StretchedExponentialFit,
+    size_distribution, DurationSizeExponent, FlowCount, ScaledPoint, StatsError,
+    StretchedExponentialFit,
 };
 use magpile::{Config, PaperSet};
 
@@ -314,6 +315,103 @@ fn first_crossing(points: &[(f64, f64)], level: f64) -> Option<(f64, (f64, f64))
         let ((f1, s1), (f2, s2)) = (w[0], w[1]);
         (s1 >= level && s2 < level).then(|| (f1 + (f2 - f1) * (s1 - level) / (s1 - s2), (f1, f2)))
     })
+}
+
+/// A window of avalanche sizes over which the slope of ⟨τ⟩(s) is fitted: lo ≤ s < hi, in
+/// particles, or in units of the f's characteristic size x0 (the size fit's) when `scaled`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DurationWindow {
+    /// Lower bound, included (particles, or x0 when `scaled`).
+    lo: f64,
+    /// Upper bound, excluded (particles, or x0 when `scaled`).
+    hi: f64,
+    scaled: bool,
+    /// Whether the comparison table reads f_c from this window's slopes.
+    reads_f_c: bool,
+    label: &'static str,
+    /// Why the window is looked at, for the report.
+    reason: &'static str,
+}
+
+/// The windows of the report's table of ⟨τ⟩(s) slopes; the first is the whole range (the
+/// slope the main readings use).
+const DURATION_WINDOWS: [DurationWindow; 5] = [
+    DurationWindow {
+        lo: 2.0,
+        hi: f64::INFINITY,
+        scaled: false,
+        reads_f_c: true,
+        label: "s ≥ 2",
+        reason: "every avalanche with a duration",
+    },
+    DurationWindow {
+        lo: 2.0,
+        hi: 10.0,
+        scaled: false,
+        reads_f_c: false,
+        label: "2 ≤ s < 10",
+        reason: "the smallest avalanches, whose durations are a few waiting times below the gap \
+                 threshold each rather than a flow",
+    },
+    DurationWindow {
+        lo: 10.0,
+        hi: f64::INFINITY,
+        scaled: false,
+        reads_f_c: true,
+        label: "s ≥ 10",
+        reason: "without them",
+    },
+    DurationWindow {
+        lo: 0.1,
+        hi: 1.0,
+        scaled: true,
+        reads_f_c: true,
+        label: "0.1·x0 ≤ s < x0",
+        reason: "the bulk of the size distribution, below its characteristic size",
+    },
+    DurationWindow {
+        lo: 1.0,
+        hi: f64::INFINITY,
+        scaled: true,
+        reads_f_c: false,
+        label: "s ≥ x0",
+        reason: "the sizes above it, few at every f",
+    },
+];
+
+impl DurationWindow {
+    /// The window's sizes [lo, hi) (particles), given the characteristic size `x0`
+    /// (particles). A scaled window is empty (NaN bounds) when x0 is unknown or the window
+    /// would start below one particle: then x0 is no size of that f's avalanches (at f = 0 it
+    /// is 0.08) and the window would hold the smallest avalanches only.
+    fn bounds(self, x0: f64) -> (f64, f64) {
+        if self.scaled {
+            if x0.is_finite() && self.lo * x0 >= 1.0 {
+                (self.lo * x0, self.hi * x0)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        } else {
+            (self.lo, self.hi)
+        }
+    }
+
+    /// The slope of ⟨τ⟩(s) over the avalanches in the window (`duration_size_exponent`), with
+    /// how many of them have size ≥ 2.
+    fn slope(
+        self,
+        avalanches: &[Avalanche],
+        x0: f64,
+    ) -> Result<(DurationSizeExponent, usize), StatsError> {
+        let (lo, hi) = self.bounds(x0);
+        let inside: Vec<Avalanche> = avalanches
+            .iter()
+            .copied()
+            .filter(|a| a.size as f64 >= lo && (a.size as f64) < hi)
+            .collect();
+        let exponent = duration_size_exponent(&inside)?;
+        Ok((exponent, inside.iter().filter(|a| a.size >= 2).count()))
+    }
 }
 
 /// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending: (f, slope, its error)) first
@@ -1440,6 +1538,12 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     // Per f (ascending): the log-log slope of ⟨τ⟩(s) and the size fit's γ, for f_c below.
     let mut slopes: Vec<(f64, f64, f64)> = Vec::new();
     let mut size_gammas: Vec<(f64, f64, f64)> = Vec::new();
+    // The same slope over size windows (`DurationWindow`): per window, per f, as `slopes`; and
+    // the rows of their table.
+    let mut window_slopes: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); DURATION_WINDOWS.len()];
+    let mut window_rows = String::new();
+    // The f whose slope over all sizes has the largest χ²/dof, and that χ²/dof.
+    let mut worst_chi2 = (f64::NAN, 0.0);
     for (k, (fk, av)) in by_force.iter().enumerate() {
         let f = *fk as f64 / 1000.0;
         let color = COLORS[k % COLORS.len()];
@@ -1494,6 +1598,30 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         if let Some(x) = sfit.as_ref().filter(|x| gamma_is_determined(x)) {
             size_gammas.push((f, x.gamma, x.gamma_error));
         }
+        let x0 = sfit.as_ref().map_or(f64::NAN, |x| x.x0);
+        let _ = write!(
+            window_rows,
+            "| {f} | {} |",
+            sfit.as_ref().map_or("n/a".into(), |x| x0_cell(x, 3))
+        );
+        for (w, window) in DURATION_WINDOWS.iter().enumerate() {
+            let cell = match window.slope(av, x0) {
+                Ok((e, n)) => {
+                    window_slopes[w].push((f, e.exponent, e.exponent_std_error));
+                    if w == 0 && e.chi2_per_dof > worst_chi2.1 {
+                        worst_chi2 = (f, e.chi2_per_dof);
+                    }
+                    format!(
+                        "{} ({:.1}; {n})",
+                        pm(e.exponent, e.exponent_std_error, 2),
+                        e.chi2_per_dof,
+                    )
+                }
+                Err(_) => "n/a".into(),
+            };
+            let _ = write!(window_rows, " {cell} |");
+        }
+        window_rows.push('\n');
         let _ = writeln!(
             md,
             "| {f} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -1592,6 +1720,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             line: false,
             markers: true,
         });
+    }
+    // Only when some f has a slope (the table would be empty otherwise).
+    if !window_slopes[0].is_empty() {
+        let _ = writeln!(md, "\n### The slope of ⟨τ⟩(s) over windows of size\n");
+        let _ = writeln!(md, "⟨τ⟩(s) need not be one power law over all s ≥ 2: here the fit over them has χ²/dof up to {:.1} (at f = {}). The same fit over windows of size shows where it bends. Each cell is the slope ± its error (χ²/dof; avalanches of size ≥ 2 in the window), from the pooled avalanches of the f's runs; x0 is the size fit's characteristic size (a window in units of x0 is left out where it would start below one particle). The windows: {}. The comparison table reads f_c from the first window (the table above's slope) and, to show how much f_c depends on the sizes used, also from s ≥ 10 and from the bulk below x0.\n", worst_chi2.1, worst_chi2.0, DURATION_WINDOWS.iter().map(|w| format!("{} ({})", w.label, w.reason)).collect::<Vec<_>>().join("; "));
+        let _ = writeln!(
+            md,
+            "| f | size x0 | {} |",
+            DURATION_WINDOWS
+                .iter()
+                .map(|w| w.label)
+                .collect::<Vec<_>>()
+                .join(" | ")
+        );
+        let _ = writeln!(md, "|---|---|{}", "---|".repeat(DURATION_WINDOWS.len()));
+        md.push_str(&window_rows);
     }
     // The average flow depends on how "size / mean duration" is read; three readings.
     let _ = writeln!(
@@ -1712,6 +1856,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         "| regime transition f_c, from ⟨τ⟩(s), where s ∝ τ ends | ≈ 7 | {text} | {} |",
         fc_verdict(bracket, span(&slope_fs), "between the two f")
     );
+    // The halfway reading over the other windows: how much f_c depends on the sizes used.
+    for (window, ws) in DURATION_WINDOWS
+        .iter()
+        .zip(&window_slopes)
+        .skip(1)
+        .filter(|(w, _)| w.reads_f_c)
+    {
+        let (text, range) = transition_by_slope(ws);
+        let fs: Vec<(f64, f64)> = ws.iter().map(|p| (p.0, p.1)).collect();
+        let _ = writeln!(
+            md,
+            "| regime transition f_c, from ⟨τ⟩(s) over {}, halfway | ≈ 7 | {text} | {} |",
+            window.label,
+            fc_verdict(range, span(&fs), "within the ±1σ range")
+        );
+    }
     let (text, bracket) = transition_by_size_gamma(&size_gammas);
     let _ = writeln!(
         md,
@@ -1790,6 +1950,62 @@ mod tests {
         assert!((zero.ratio() - 5.0).abs() < 1e-9, "{zero:?}");
         assert!((six.sd - 8f64.sqrt()).abs() < 1e-12, "{six:?}");
         assert_eq!(six.mean_within_run_error, 1.0);
+    }
+
+    #[test]
+    fn a_size_window_finds_the_slope_of_its_own_part_of_a_bent_duration_law() {
+        // ⟨τ⟩(s) = s·1 ms below s = 20 and 20 ms·(s/20)^½ from s = 20 on (continuous there):
+        // slope 1 then ½. Five avalanches per size, their durations spread ±10 % about the
+        // law in a fixed pattern that has the law as its mean (so each size's mean is exact,
+        // and the fits' slopes are exact up to rounding).
+        let law = |s: f64| if s < 20.0 { s } else { 20.0 * (s / 20.0).sqrt() } * 1e-3;
+        let avalanches: Vec<Avalanche> = (1..=400u64)
+            .flat_map(|s| {
+                [-0.1, -0.05, 0.0, 0.05, 0.1].map(|spread| {
+                    let duration_s = if s == 1 {
+                        0.0
+                    } else {
+                        law(s as f64) * (1.0 + spread)
+                    };
+                    Avalanche {
+                        size: s,
+                        start_step: 0,
+                        end_step: 0,
+                        duration_steps: 0,
+                        duration_s,
+                    }
+                })
+            })
+            .collect();
+        let window = |lo, hi, scaled| DurationWindow {
+            lo,
+            hi,
+            scaled,
+            reads_f_c: false,
+            label: "",
+            reason: "",
+        };
+        // 2 ≤ s < 10: the first law alone; 9 sizes of 5 avalanches.
+        let (small, n) = window(2.0, 10.0, false).slope(&avalanches, 200.0).unwrap();
+        assert!((small.exponent - 1.0).abs() < 1e-9, "{small:?}");
+        assert_eq!(n, 40);
+        // 0.1·x0 ≤ s < x0 with x0 = 200: sizes 20–199, the second law alone.
+        let (bulk, n) = window(0.1, 1.0, true).slope(&avalanches, 200.0).unwrap();
+        assert!((bulk.exponent - 0.5).abs() < 1e-9, "{bulk:?}");
+        assert_eq!(n, 5 * 180);
+        // Each window's means lie on its line exactly (χ² ≈ 0). Over all s ≥ 2 the line lies
+        // between the two slopes, and its χ²/dof says the law bends: the points miss it by more
+        // than their errors (±3.5 % on each mean: a relative variance of 0.00625 per duration
+        // over 5 avalanches); it comes out near 6.
+        assert!(small.chi2_per_dof < 1e-12 && bulk.chi2_per_dof < 1e-12);
+        let (all, _) = window(2.0, f64::INFINITY, false)
+            .slope(&avalanches, 200.0)
+            .unwrap();
+        assert!(all.exponent > 0.5 && all.exponent < 1.0, "{all:?}");
+        assert!(all.chi2_per_dof > 3.0, "{all:?}");
+        // A scaled window that would start below one particle, or an unknown x0: no slope.
+        assert!(window(0.1, 1.0, true).slope(&avalanches, 5.0).is_err());
+        assert!(window(0.1, 1.0, true).slope(&avalanches, f64::NAN).is_err());
     }
 
     #[test]
