@@ -200,17 +200,12 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
     let mut quiet = false;
     let mut checkpoint_every = 1_000_000;
     let mut snapshot_every = 0;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
-        };
-        match a.as_str() {
-            "--f" => f = parse_num("--f", &value("--f")?)?,
+    let mut args = ArgWalk::new(args);
+    while let Some(a) = args.next_arg() {
+        match a {
+            "--f" => f = args.number(a)?,
             "--set" => {
-                set = match value("--set")?.as_str() {
+                set = match args.value(a)? {
                     "a" | "A" => 'a',
                     "b" | "B" => 'b',
                     "c" | "C" => 'c',
@@ -221,18 +216,14 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                     }
                 }
             }
-            "--insertions" => {
-                insertions = Some(parse_num("--insertions", &value("--insertions")?)?)
-            }
-            "--interval" => interval = Some(parse_num("--interval", &value("--interval")?)?),
-            "--seed" => seed = Some(parse_num("--seed", &value("--seed")?)?),
-            "--out" => out = Some(PathBuf::from(value("--out")?)),
-            "--sample-interval" => {
-                sample_interval = parse_num("--sample-interval", &value("--sample-interval")?)?
-            }
-            "--extra-steps" => extra_steps = parse_num("--extra-steps", &value("--extra-steps")?)?,
+            "--insertions" => insertions = Some(args.number(a)?),
+            "--interval" => interval = Some(args.number(a)?),
+            "--seed" => seed = Some(args.number(a)?),
+            "--out" => out = Some(PathBuf::from(args.value(a)?)),
+            "--sample-interval" => sample_interval = args.number(a)?,
+            "--extra-steps" => extra_steps = args.number(a)?,
             "--param" => {
-                let p = value("--param")?;
+                let p = args.value(a)?;
                 let (k, v) = p.split_once('=').ok_or_else(|| {
                     Failure::Usage(format!("--param wants NAME=VALUE, got `{p}`"))
                 })?;
@@ -248,12 +239,8 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
                 return Ok(None);
             }
             "--quiet" => quiet = true,
-            "--snapshot-every" => {
-                snapshot_every = parse_num("--snapshot-every", &value("--snapshot-every")?)?
-            }
-            "--checkpoint-every" => {
-                checkpoint_every = parse_num("--checkpoint-every", &value("--checkpoint-every")?)?
-            }
+            "--snapshot-every" => snapshot_every = args.number(a)?,
+            "--checkpoint-every" => checkpoint_every = args.number(a)?,
             "--help" | "-h" => {
                 print!("{USAGE}");
                 return Ok(None);
@@ -292,6 +279,34 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         skip_finished: false,
         shared_process: false,
     }))
+}
+
+/// A command's arguments, walked in order: a flag that takes a value takes the argument after
+/// it, whatever that looks like (so `--f -1` gives -1 to `--f`).
+struct ArgWalk<'a> {
+    rest: std::slice::Iter<'a, String>,
+}
+
+impl<'a> ArgWalk<'a> {
+    fn new(args: &'a [String]) -> Self {
+        ArgWalk { rest: args.iter() }
+    }
+
+    /// The next argument: a flag, or a positional one.
+    fn next_arg(&mut self) -> Option<&'a str> {
+        self.rest.next().map(String::as_str)
+    }
+
+    /// The value after `flag`, or a usage error naming the flag.
+    fn value(&mut self, flag: &str) -> Result<&'a str, Failure> {
+        self.next_arg()
+            .ok_or_else(|| Failure::Usage(format!("{flag} needs a value")))
+    }
+
+    /// The value after `flag`, parsed as a number (see [`parse_num`]).
+    fn number<T: std::str::FromStr>(&mut self, flag: &str) -> Result<T, Failure> {
+        parse_num(flag, self.value(flag)?)
+    }
 }
 
 fn parse_num<T: std::str::FromStr>(name: &str, s: &str) -> Result<T, Failure> {
@@ -893,20 +908,13 @@ fn flow_command(args: &[String]) -> Result<(), Failure> {
         corner_width_d: 3.0,
     };
     let mut dirs = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
-        };
-        match a.as_str() {
-            "--from" => opts.from_step = Some(parse_num("--from", &value("--from")?)?),
-            "--to" => opts.to_step = Some(parse_num("--to", &value("--to")?)?),
-            "--parts" => opts.parts = parse_num("--parts", &value("--parts")?)?,
-            "--corner-width" => {
-                opts.corner_width_d = parse_num("--corner-width", &value("--corner-width")?)?
-            }
+    let mut args = ArgWalk::new(args);
+    while let Some(a) = args.next_arg() {
+        match a {
+            "--from" => opts.from_step = Some(args.number(a)?),
+            "--to" => opts.to_step = Some(args.number(a)?),
+            "--parts" => opts.parts = args.number(a)?,
+            "--corner-width" => opts.corner_width_d = args.number(a)?,
             d if !d.starts_with("--") => dirs.push(PathBuf::from(d)),
             other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
         }
@@ -947,15 +955,10 @@ fn flow_command(args: &[String]) -> Result<(), Failure> {
 fn report_command(args: &[String]) -> Result<(), Failure> {
     let mut out = None;
     let mut dirs = Vec::new();
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        match a.as_str() {
-            "--out" => {
-                out =
-                    Some(PathBuf::from(it.next().ok_or_else(|| {
-                        Failure::Usage("--out needs a value".into())
-                    })?))
-            }
+    let mut args = ArgWalk::new(args);
+    while let Some(a) = args.next_arg() {
+        match a {
+            "--out" => out = Some(PathBuf::from(args.value(a)?)),
             d if !d.starts_with("--") => dirs.push(PathBuf::from(d)),
             other => return Err(Failure::Usage(format!("unexpected argument `{other}`"))),
         }
@@ -996,28 +999,23 @@ fn sweep(args: &[String]) -> Result<(), Failure> {
     let mut passthrough: Vec<String> = Vec::new();
     let mut out = None;
     let mut jobs = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let mut it = args.iter();
+    let mut args = ArgWalk::new(args);
     let list = |v: &str| {
         v.split(',')
             .map(|s| s.trim().to_string())
             .filter(|s| !s.is_empty())
             .collect::<Vec<_>>()
     };
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
-        };
-        match a.as_str() {
-            "--f" => fs = list(&value("--f")?),
-            "--sets" | "--set" => sets = list(&value("--sets")?),
-            "--seeds" | "--seed" => seeds = list(&value("--seeds")?),
-            "--out" => out = Some(PathBuf::from(value("--out")?)),
-            "--jobs" => jobs = parse_num("--jobs", &value("--jobs")?)?,
+    while let Some(a) = args.next_arg() {
+        match a {
+            "--f" => fs = list(args.value(a)?),
+            "--sets" | "--set" => sets = list(args.value(a)?),
+            "--seeds" | "--seed" => seeds = list(args.value(a)?),
+            "--out" => out = Some(PathBuf::from(args.value(a)?)),
+            "--jobs" => jobs = args.number(a)?,
             "--insertions" | "--interval" | "--sample-interval" | "--extra-steps" | "--param" => {
-                passthrough.push(a.clone());
-                passthrough.push(value(a)?);
+                passthrough.push(a.to_string());
+                passthrough.push(args.value(a)?.to_string());
             }
             other => return Err(Failure::Usage(format!("unknown sweep option `{other}`"))),
         }
@@ -1809,16 +1807,11 @@ fn surface(args: &[String]) -> Result<(), Failure> {
     let mut bottom_length = None;
     let mut svg: Option<PathBuf> = None;
     let mut file = None;
-    let mut it = args.iter();
-    while let Some(a) = it.next() {
-        let mut value = |name: &str| {
-            it.next()
-                .cloned()
-                .ok_or_else(|| Failure::Usage(format!("{name} needs a value")))
-        };
-        match a.as_str() {
+    let mut args = ArgWalk::new(args);
+    while let Some(a) = args.next_arg() {
+        match a {
             "--alpha" => {
-                let v: f64 = parse_num("--alpha", &value("--alpha")?)?;
+                let v: f64 = args.number(a)?;
                 if v.is_nan() || v < 0.0 {
                     return Err(Failure::Usage(format!(
                         "--alpha must be >= 0 (m²), got {v}"
@@ -1827,7 +1820,7 @@ fn surface(args: &[String]) -> Result<(), Failure> {
                 alpha = Some(v)
             }
             "--mode" => {
-                mode = match value("--mode")?.as_str() {
+                mode = match args.value(a)? {
                     "general" => AlphaMode::General,
                     "regularized" => AlphaMode::Regularized,
                     m => {
@@ -1837,13 +1830,8 @@ fn surface(args: &[String]) -> Result<(), Failure> {
                     }
                 }
             }
-            "--svg" => svg = Some(PathBuf::from(value("--svg")?)),
-            "--bottom-length" => {
-                bottom_length = Some(parse_num::<f64>(
-                    "--bottom-length",
-                    &value("--bottom-length")?,
-                )?)
-            }
+            "--svg" => svg = Some(PathBuf::from(args.value(a)?)),
+            "--bottom-length" => bottom_length = Some(args.number::<f64>(a)?),
             "--help" | "-h" => {
                 print!("{USAGE}");
                 return Ok(());
@@ -1947,7 +1935,37 @@ fn surface(args: &[String]) -> Result<(), Failure> {
 
 #[cfg(test)]
 mod tests {
-    use super::RateMeter;
+    use super::{ArgWalk, Failure, RateMeter};
+
+    /// Every command reads its flags through `ArgWalk`: a value is the next argument whatever
+    /// it looks like, a missing one or a bad number is a usage error naming the flag.
+    #[test]
+    fn a_flag_takes_the_next_argument_as_its_value() {
+        let args: Vec<String> = ["--f", "-1.5", "--out", "--dir", "--seed", "x", "--jobs"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let mut walk = ArgWalk::new(&args);
+        let usage = |r: Result<_, Failure>| match r {
+            Err(Failure::Usage(m)) => m,
+            _ => panic!("not a usage error"),
+        };
+        assert_eq!(walk.next_arg(), Some("--f"));
+        assert_eq!(walk.number::<f64>("--f").ok(), Some(-1.5));
+        assert_eq!(walk.next_arg(), Some("--out"));
+        assert_eq!(walk.value("--out").ok(), Some("--dir"));
+        assert_eq!(walk.next_arg(), Some("--seed"));
+        assert_eq!(
+            usage(walk.number::<u64>("--seed").map(|_| ())),
+            "--seed: `x` is not a valid number"
+        );
+        assert_eq!(walk.next_arg(), Some("--jobs"));
+        assert_eq!(
+            usage(walk.value("--jobs").map(|_| ())),
+            "--jobs needs a value"
+        );
+        assert_eq!(walk.next_arg(), None);
+    }
 
     /// The rate spans the last window, not the process's whole life: 1000 steps/s for 600 s,
     /// then 100 steps/s. Samples come every 60 s, so once 360 s of the slow part have passed
