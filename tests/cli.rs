@@ -572,6 +572,62 @@ fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
         text.contains(": 2\n    -2.500 +0.500 1.000\n    +0.200 -0.470 1.000\n"),
         "{text}"
     );
+    // --json: the same numbers, one object per folder in an array (two folders here).
+    let out = magpile()
+        .args(["flow", "--json", "--parts", "2"])
+        .arg(&dir)
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let json = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        json.starts_with("[\n{") && json.ends_with("}\n]\n"),
+        "{json}"
+    );
+    assert_eq!(json.matches("\"run\":").count(), 2, "{json}");
+    assert_eq!(json_number(&json, "f"), 4.0);
+    assert!(json.contains("\"set\": \"b\"") && json.contains("\"finished\": true"));
+    assert_eq!(json_number(&json, "from_step"), 30000.0);
+    assert_eq!(json_number(&json, "to_step"), 100001.0);
+    assert_eq!(json_number(&json, "avalanches_from_size_2"), 8.0);
+    for key in ["flow_a_per_s", "flow_b_per_s"] {
+        assert!(
+            (json_number(&json, key) - 1000.0).abs() < 1e-9,
+            "{key}: {json}"
+        );
+    }
+    assert!((json_number(&json, "flow_c_per_s") - 60.0 / 52.0 * 1000.0).abs() < 1e-9);
+    assert!(json.contains("\"flow_b_error\": null"), "{json}");
+    // The parts: [30000, 65000) and [65000, 100001), 1000 /s each, four avalanches each.
+    let parts = &json[json.find("\"parts\": [").unwrap()..];
+    let parts = &parts[..parts.find("}]").unwrap() + 2];
+    assert!(
+        parts.starts_with("\"parts\": [{\"from_step\": 30000, \"to_step\": 65000, ")
+            && parts.contains("{\"from_step\": 65000, \"to_step\": 100001, "),
+        "{parts}"
+    );
+    assert!(
+        (json_number(parts, "flow_b_per_s") - 1000.0).abs() < 1e-9,
+        "{parts}"
+    );
+    assert_eq!(parts.matches("\"avalanches\": 4,").count(), 2, "{parts}");
+    // The corner in mean diameters: the two frozen grains within 3 D̄, by x.
+    let corner = &json[json.find("\"corner_grains_d\": [[").unwrap()..];
+    let corner = &corner[..corner.find("]]").unwrap() + 2];
+    let values: Vec<f64> = corner
+        .trim_start_matches("\"corner_grains_d\": ")
+        .split(|c: char| "[], ".contains(c))
+        .filter(|v| !v.is_empty())
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let expected = [-2.5, 0.5, 1.0, 0.2, -0.47, 1.0];
+    assert_eq!(values.len(), expected.len(), "{corner}");
+    for (v, e) in values.iter().zip(expected) {
+        assert!((v - e).abs() < 1e-9, "{corner}");
+    }
+    assert!(json.contains("\"corner_source\": \"final.txt\""), "{json}");
+
     // A --to beyond the record ends the range at the record's last avalanche.
     let text = flow(&["--to", "18446744073709551615"]);
     assert!(
@@ -616,6 +672,18 @@ fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
         "{text}"
     );
     assert!(!text.contains("parts of equal step width"), "{text}");
+    let out = magpile()
+        .args(["flow", "--json"])
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let json = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        json.contains("\"finished\": false") && json.contains("\"steps\": null"),
+        "{json}"
+    );
+    assert_eq!(json_number(&json, "avalanches"), 9.0);
 
     // Bad input: exit 2 with the reason, nothing printed for the other folders.
     std::fs::write(

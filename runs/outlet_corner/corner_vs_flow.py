@@ -4,7 +4,7 @@ frozen grains sitting on the bottom, y > 0) 1.0-1.2 mean diameters apart.
 
 For every set (a) run folder given (default: the finished runs of paper-k10-v3, paper-v3-kf and
 exact-v3), `magpile flow --parts 1` gives flow (B) over the steady state and the frozen grains
-within 3 D-bar of the bottom's end. A run's relative flow is its flow (B) over the mean of the
+within 3 D-bar of the bottom's end (its --json output). A run's relative flow is its flow (B) over the mean of the
 runs at its f; only f with at least two runs count. Printed: each run's gap between its last two
 top grains and its relative flow, sorted by gap; the mean relative flow inside and outside the
 band 1.0 <= gap <= 1.2 (fixed before this check, from the rebuilds) with a one-sided permutation
@@ -16,7 +16,7 @@ rank correlations of other corner features.
 
 Usage: python3 runs/outlet_corner/corner_vs_flow.py [RUN_DIR...]
 (MAGPILE names the binary; default target/release/magpile)."""
-import glob, os, random, re, subprocess, sys
+import glob, json, os, random, re, subprocess, sys
 from collections import defaultdict
 
 magpile = os.environ.get("MAGPILE", "target/release/magpile")
@@ -25,10 +25,10 @@ dirs = sys.argv[1:] or sorted(
     for d in glob.glob(pat) if os.path.exists(os.path.join(d, "summary.json")))
 runs = []
 for d in dirs:
-    text = subprocess.run([magpile, "flow", "--parts", "1", d], check=True, capture_output=True, text=True).stdout
-    f = float(re.search(r": f = (\S+),", text).group(1))
-    flow_b = float(re.search(r"flow \(B\)[^:]*: (\d+(?:\.\d+)?) ±", text).group(1))
-    grains = [tuple(map(float, m)) for m in re.findall(r"^\s+([-+]\d+\.\d+) ([-+]\d+\.\d+) (\d+\.\d+)$", text, re.M)]
+    reading = json.loads(subprocess.run([magpile, "flow", "--json", "--parts", "1", d], check=True,
+                                         capture_output=True, text=True).stdout)[0]
+    f, flow_b = reading["f"], reading["flow_b_per_s"]
+    grains = [tuple(g) for g in reading["corner_grains_d"]]
     tops = sorted(x for x, y, _ in grains if y > 0)
     summary = open(os.path.join(d, "summary.json")).read()
     value = lambda key: float(re.search(rf'"{key}": ([-0-9.e+]+)', summary).group(1))

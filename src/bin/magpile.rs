@@ -56,7 +56,7 @@ USAGE
   magpile status DIR...           the state of every run under DIR (or of DIR itself): done,
                                   running (and by which process), stopped with a checkpoint to
                                   resume from, or a stale lock; steps reached of the run's total
-  magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] RUN_DIR...
+  magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] [--json] RUN_DIR...
                                   a run's average avalanche flow from its outflow.csv (also
                                   while it runs): readings (A) 1/slope of <tau>(s), (B)
                                   sum(s-1)/sum(tau), (C) sum(s)/sum(tau), over the avalanches
@@ -65,7 +65,8 @@ USAGE
                                   not finished leaves out its last avalanche), (B) in N parts
                                   of equal step width [3], and the outlet corner: the frozen
                                   grains of final.txt (of checkpoint.bin for a run not
-                                  finished) within W mean diameters of the bottom's end [3]
+                                  finished) within W mean diameters of the bottom's end [3];
+                                  --json: the same as a JSON array, an object per RUN_DIR
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
   magpile help                    this text
@@ -899,7 +900,7 @@ fn run_state(dir: &std::path::Path) -> String {
     }
 }
 
-/// `magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] RUN_DIR...`.
+/// `magpile flow [--from STEP] [--to STEP] [--parts N] [--corner-width W] [--json] RUN_DIR...`.
 fn flow_command(args: &[String]) -> Result<(), Failure> {
     let mut opts = flow::FlowOptions {
         from_step: None,
@@ -908,9 +909,11 @@ fn flow_command(args: &[String]) -> Result<(), Failure> {
         corner_width_d: 3.0,
     };
     let mut dirs = Vec::new();
+    let mut json = false;
     let mut args = ArgWalk::new(args);
     while let Some(a) = args.next_arg() {
         match a {
+            "--json" => json = true,
             "--from" => opts.from_step = Some(args.number(a)?),
             "--to" => opts.to_step = Some(args.number(a)?),
             "--parts" => opts.parts = args.number(a)?,
@@ -943,11 +946,22 @@ fn flow_command(args: &[String]) -> Result<(), Failure> {
     // reason instead of leaving half a listing.
     let texts = dirs
         .iter()
-        .map(|d| flow::flow_text(d, &opts))
+        .map(|d| {
+            if json {
+                flow::flow_json(d, &opts)
+            } else {
+                flow::flow_text(d, &opts)
+            }
+        })
         .collect::<Result<Vec<_>, _>>()
         .map_err(Failure::Input)?;
-    for t in texts {
-        print!("{t}");
+    if json {
+        // One array, an object per run folder, in the order given.
+        println!("[\n{}\n]", texts.join(",\n"));
+    } else {
+        for t in texts {
+            print!("{t}");
+        }
     }
     Ok(())
 }
