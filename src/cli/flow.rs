@@ -10,7 +10,7 @@ use std::fmt::Write as _;
 use std::path::Path;
 
 use magpile::measure::avalanches::{
-    detect_avalanches, Avalanche, AvalancheOptions, OutflowEvent, PAPER_GAP_THRESHOLD_STEPS,
+    detect_avalanches, Avalanche, AvalancheOptions, PAPER_GAP_THRESHOLD_STEPS,
 };
 use magpile::measure::statistics::{
     avalanche_flow_ratio, average_avalanche_flow, FlowCount, FlowRatio,
@@ -135,7 +135,7 @@ fn flow_reading(dir: &Path, opts: &FlowOptions) -> Result<FlowReading, String> {
         ),
         Err(_) => (label("f"), label("seed"), "?".into()),
     };
-    let events = read_outflow(dir, finished)?;
+    let events = run.outflow_events(!finished)?;
     let options = AvalancheOptions {
         gap_threshold_steps: PAPER_GAP_THRESHOLD_STEPS,
         dt_s: run.time_step_s(),
@@ -425,41 +425,6 @@ fn ratio_words(r: &Result<FlowRatio, String>) -> String {
         ),
         Err(e) => format!("none ({e})"),
     }
-}
-
-/// The outflow events of `dir/outflow.csv`, in file order. A run still going may be writing
-/// the last line: a last line without its newline is left out when the run is not finished,
-/// and is an error when it is.
-fn read_outflow(dir: &Path, finished: bool) -> Result<Vec<OutflowEvent>, String> {
-    let path = dir.join("outflow.csv");
-    let text = std::fs::read_to_string(&path)
-        .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
-    let mut lines: Vec<&str> = text.split('\n').collect();
-    // After the last newline: empty for a complete file, a partial line for one being written.
-    let tail = lines.pop().unwrap_or_default();
-    if !tail.trim().is_empty() && finished {
-        lines.push(tail);
-    }
-    let mut rows = lines.into_iter().enumerate();
-    if rows.next().map(|(_, l)| l.trim()) != Some("particle_id,step") {
-        return Err(format!(
-            "{}: the first line is not the header `particle_id,step`",
-            path.display()
-        ));
-    }
-    let mut events = Vec::new();
-    for (k, line) in rows {
-        if line.trim().is_empty() {
-            continue;
-        }
-        let parsed = line
-            .split_once(',')
-            .and_then(|(id, step)| Some((id.trim().parse().ok()?, step.trim().parse().ok()?)));
-        let (particle_id, step) =
-            parsed.ok_or_else(|| format!("{}:{}: not PARTICLE_ID,STEP", path.display(), k + 1))?;
-        events.push(OutflowEvent { particle_id, step });
-    }
-    Ok(events)
 }
 
 /// A grain's (x, y, diameter), in metres or in mean diameters.

@@ -6,7 +6,9 @@ use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
 use magpile::interactions::walls;
-use magpile::measure::avalanches::{Avalanche, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S};
+use magpile::measure::avalanches::{
+    Avalanche, OutflowEvent, PAPER_GAP_THRESHOLD_STEPS, PAPER_TIME_STEP_S,
+};
 use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
@@ -183,27 +185,56 @@ impl Run {
     /// its number): a report must not silently drop events.
     pub fn steady_outflow_steps(&self) -> Result<Vec<u64>, String> {
         let start = self.num("steady_state_start_step");
-        let rows = self.csv_rows("outflow.csv", "particle_id,step")?;
-        let mut steps = Vec::with_capacity(rows.len());
+        Ok(self
+            .outflow_events(false)?
+            .into_iter()
+            .map(|e| e.step)
+            .filter(|&step| start.is_finite() && step as f64 >= start)
+            .collect())
+    }
+
+    /// Every outflow event of `outflow.csv`, in file order. `still_written`: the run may be
+    /// writing the file now, so a last line without its newline is left out (it is an error
+    /// otherwise, like any malformed line).
+    ///
+    /// # Errors
+    /// When the file cannot be read, lacks its header, or a line is not `PARTICLE_ID,STEP`
+    /// (named by its number).
+    pub fn outflow_events(&self, still_written: bool) -> Result<Vec<OutflowEvent>, String> {
+        let rows = self.csv_rows_of("outflow.csv", "particle_id,step", still_written)?;
+        let mut events = Vec::with_capacity(rows.len());
         for (line, cells) in rows {
-            let step: u64 = match cells.as_slice() {
-                [_, step] => step.parse().ok(),
+            let event = match cells.as_slice() {
+                [id, step] => id.parse().ok().zip(step.parse().ok()),
                 _ => None,
             }
+            .map(|(particle_id, step)| OutflowEvent { particle_id, step })
             .ok_or_else(|| self.bad_line("outflow.csv", line, "not PARTICLE_ID,STEP"))?;
-            if start.is_finite() && step as f64 >= start {
-                steps.push(step);
-            }
+            events.push(event);
         }
-        Ok(steps)
+        Ok(events)
     }
 
     /// The rows of the run's CSV file `name` after its header, which must be `header`, as
     /// (line number, cells).
     fn csv_rows(&self, name: &str, header: &str) -> Result<Vec<(usize, Vec<String>)>, String> {
+        self.csv_rows_of(name, header, false)
+    }
+
+    /// As [`Run::csv_rows`]; with `drop_partial_tail`, a last line without its newline (being
+    /// written) is left out.
+    fn csv_rows_of(
+        &self,
+        name: &str,
+        header: &str,
+        drop_partial_tail: bool,
+    ) -> Result<Vec<(usize, Vec<String>)>, String> {
         let path = self.dir.join(name);
-        let text = std::fs::read_to_string(&path)
+        let mut text = std::fs::read_to_string(&path)
             .map_err(|e| format!("cannot read {}: {e}", path.display()))?;
+        if drop_partial_tail && !text.ends_with('\n') {
+            text.truncate(text.rfind('\n').map_or(0, |i| i + 1));
+        }
         let mut lines = text.lines();
         if lines.next().map(str::trim) != Some(header) {
             return Err(format!(
