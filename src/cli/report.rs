@@ -13,7 +13,7 @@ use magpile::measure::snapshot;
 use magpile::measure::statistics::{
     avalanche_flow_ratio, collapse_durations, collapse_sizes, duration_distribution,
     duration_size_exponent, fit_stretched_exponential_histogram, mean_duration_per_size,
-    size_distribution, DurationSizeExponent, FlowCount, ScaledPoint, StatsError,
+    size_distribution, DurationSizeExponent, FlowCount, FlowRatio, ScaledPoint, StatsError,
     StretchedExponentialFit,
 };
 use magpile::{Config, PaperSet};
@@ -409,6 +409,28 @@ const DURATION_WINDOWS: [DurationWindow; 5] = [
         reason: "the sizes above it, few at every f",
     },
 ];
+
+/// Band edges of s/x0 for the table of flow (B) by avalanche size (dimensionless).
+const FLOW_BANDS_X0: [f64; 6] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0];
+
+/// Flow (B), Σ(s − 1)/Στ, of the avalanches of size ≥ 2 with lo ≤ s/x0 < hi (`x0` in
+/// particles, `lo` and `hi` dimensionless).
+fn flow_in_band(
+    avalanches: &[Avalanche],
+    x0: f64,
+    lo: f64,
+    hi: f64,
+) -> Result<FlowRatio, StatsError> {
+    let inside: Vec<Avalanche> = avalanches
+        .iter()
+        .copied()
+        .filter(|a| {
+            let r = a.size as f64 / x0;
+            a.size >= 2 && r >= lo && r < hi
+        })
+        .collect();
+    avalanche_flow_ratio(&inside, FlowCount::Gaps)
+}
 
 impl DurationWindow {
     /// The window's sizes [lo, hi) (particles), given the characteristic size `x0`
@@ -1573,6 +1595,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     // the rows of their table.
     let mut window_slopes: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); DURATION_WINDOWS.len()];
     let mut window_rows = String::new();
+    let mut flow_band_rows = String::new();
     // The f whose slope over all sizes has the largest χ²/dof, and that χ²/dof.
     let mut worst_chi2 = (f64::NAN, 0.0);
     for (k, (fk, av)) in by_force.iter().enumerate() {
@@ -1653,6 +1676,22 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             let _ = write!(window_rows, " {cell} |");
         }
         window_rows.push('\n');
+        // Flow (B) inside the avalanches of each band of s/x0 (where x0 is a size of them).
+        if x0.is_finite() && FLOW_BANDS_X0[0] * x0 >= 1.0 {
+            let _ = write!(flow_band_rows, "| {f} |");
+            for band in FLOW_BANDS_X0.windows(2) {
+                let cell = match flow_in_band(av, x0, band[0], band[1]) {
+                    Ok(q) if q.avalanches_used >= 5 => format!(
+                        "{:.0} ± {:.0} ({})",
+                        q.flow_per_s, q.flow_std_error_per_s, q.avalanches_used
+                    ),
+                    Ok(q) => format!("— ({})", q.avalanches_used),
+                    Err(_) => "— (0)".into(),
+                };
+                let _ = write!(flow_band_rows, " {cell} |");
+            }
+            flow_band_rows.push('\n');
+        }
         let _ = writeln!(
             md,
             "| {f} | {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
@@ -1767,6 +1806,16 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
         let _ = writeln!(md, "|---|---|{}", "---|".repeat(DURATION_WINDOWS.len()));
         md.push_str(&window_rows);
+    }
+    if !flow_band_rows.is_empty() {
+        let _ = writeln!(md, "\nFlow (B), Σ(s − 1)/Στ, inside the avalanches of each band of s/x0 (1/s, ± the error of a ratio of sums over the f's avalanches, which leaves out that its piles differ; in brackets the avalanches; — for fewer than 5). Where it rises with s, bigger avalanches flow faster (⟨τ⟩(s) grows slower than s); where it is flat, τ ∝ s.\n");
+        let bands: Vec<String> = FLOW_BANDS_X0
+            .windows(2)
+            .map(|b| format!("{}–{}·x0", b[0], b[1]))
+            .collect();
+        let _ = writeln!(md, "| f | {} |", bands.join(" | "));
+        let _ = writeln!(md, "|---|{}", "---|".repeat(bands.len()));
+        md.push_str(&flow_band_rows);
     }
     // The average flow depends on how "size / mean duration" is read; three readings.
     let _ = writeln!(
@@ -2037,6 +2086,37 @@ mod tests {
         // A scaled window that would start below one particle, or an unknown x0: no slope.
         assert!(window(0.1, 1.0, true).slope(&avalanches, 5.0).is_err());
         assert!(window(0.1, 1.0, true).slope(&avalanches, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn the_flow_of_a_size_band_is_that_of_its_own_avalanches() {
+        // x0 = 100. Avalanches of s = 2..=300 grains, one each: below s = 35 they last
+        // (s − 1)·2 ms (500 /s), from 35 on (s − 1)·1 ms (1000 /s).
+        let avalanches: Vec<Avalanche> = (2..=300u64)
+            .map(|s| Avalanche {
+                size: s,
+                start_step: 0,
+                end_step: 0,
+                duration_steps: 0,
+                duration_s: (s - 1) as f64 * if s < 35 { 2e-3 } else { 1e-3 },
+            })
+            .collect();
+        let band = |lo, hi| flow_in_band(&avalanches, 100.0, lo, hi).unwrap();
+        let slow = band(0.1, 0.2);
+        assert!((slow.flow_per_s - 500.0).abs() < 1e-9, "{slow:?}");
+        assert_eq!(slow.avalanches_used, 10);
+        let fast = band(0.5, 1.0);
+        assert!((fast.flow_per_s - 1000.0).abs() < 1e-9, "{fast:?}");
+        assert_eq!(fast.avalanches_used, 50);
+        // 0.2–0.5·x0 holds both: 20–34 at 500 /s, 35–49 at 1000 /s; Σ(s − 1)/Στ lies between.
+        let mixed = band(0.2, 0.5);
+        assert_eq!(mixed.avalanches_used, 30);
+        assert!(
+            mixed.flow_per_s > 500.0 && mixed.flow_per_s < 1000.0,
+            "{mixed:?}"
+        );
+        assert_eq!(band(2.0, 3.0).avalanches_used, 100);
+        assert!(flow_in_band(&avalanches, 100.0, 3.5, 5.0).is_err());
     }
 
     #[test]
