@@ -410,6 +410,174 @@ const DURATION_WINDOWS: [DurationWindow; 5] = [
     },
 ];
 
+/// The scales of one f's avalanches: means over the avalanches, and the fits' x0; each (value,
+/// standard error), NaN when unknown.
+#[derive(Clone, Copy, Debug)]
+struct Scales {
+    /// The interparticle force ratio (dimensionless).
+    f: f64,
+    /// Mean size over all avalanches (particles).
+    mean_size: (f64, f64),
+    /// Mean duration over the avalanches with τ > 0 (s).
+    mean_duration_s: (f64, f64),
+    /// x0 of the size fit (particles) and of the duration fit over τ > 0 (s).
+    size_x0: (f64, f64),
+    duration_x0_s: (f64, f64),
+}
+
+impl Scales {
+    fn of(
+        f: f64,
+        avalanches: &[Avalanche],
+        size_fit: Option<&StretchedExponentialFit>,
+        duration_fit: Option<&StretchedExponentialFit>,
+    ) -> Scales {
+        // Mean and its standard error sd/√n (NaN for fewer than two values).
+        let mean = |v: &[f64]| {
+            let n = v.len() as f64;
+            if v.len() < 2 {
+                return (f64::NAN, f64::NAN);
+            }
+            let m = v.iter().sum::<f64>() / n;
+            (m, (sample_variance(v.iter().copied(), m, n) / n).sqrt())
+        };
+        let sizes: Vec<f64> = avalanches.iter().map(|a| a.size as f64).collect();
+        let durations: Vec<f64> = avalanches
+            .iter()
+            .map(|a| a.duration_s)
+            .filter(|&t| t > 0.0)
+            .collect();
+        let x0 = |fit: Option<&StretchedExponentialFit>| {
+            fit.filter(|x| gamma_is_determined(x))
+                .map_or((f64::NAN, f64::NAN), |x| (x.x0, x.x0_error))
+        };
+        Scales {
+            f,
+            mean_size: mean(&sizes),
+            mean_duration_s: mean(&durations),
+            size_x0: x0(size_fit),
+            duration_x0_s: x0(duration_fit),
+        }
+    }
+}
+
+/// The exponent a of a scale ∝ f^a over the f in (lo, hi]: a weighted line through (ln f,
+/// ln scale) with errors (scale error)/scale, scaled by √(χ²/dof) (`weighted_line`), and the
+/// f used; `None` below two f.
+fn scale_exponent(
+    scales: &[Scales],
+    (lo, hi): (f64, f64),
+    pick: impl Fn(&Scales) -> (f64, f64),
+) -> Option<(f64, f64, Vec<f64>)> {
+    let pts: Vec<(f64, (f64, f64))> = scales
+        .iter()
+        .filter(|s| s.f > lo && s.f <= hi)
+        .map(|s| (s.f, pick(s)))
+        .filter(|(_, (v, e))| v.is_finite() && *v > 0.0 && e.is_finite() && *e > 0.0)
+        .collect();
+    let logs: Vec<(f64, f64, f64)> = pts
+        .iter()
+        .map(|&(f, (v, e))| (f.ln(), v.ln(), e / v))
+        .collect();
+    let (_, slope, error, _) = weighted_line(&logs)?;
+    Some((slope, error, pts.iter().map(|p| p.0).collect()))
+}
+
+/// The comparison rows for how the avalanches' scales grow with f: the paper's sizes collapse
+/// as P(s, f) = f⁻¹Q(s/f) for 1 < f < 7 (a characteristic size linear in f, so with a flow
+/// linear in f a duration "in leading order independent of f"), and its durations as P(τ, f)
+/// = f^−½ Q(τ/f^½) for 7 < f < 25 (with sizes again ∝ f). The exponent is read from the mean
+/// (the collapse makes every moment scale alike) and, beside it, from the fits' x0.
+fn scale_exponent_rows(scales: &[Scales]) -> String {
+    let mut md = String::new();
+    // The granular range as the figures take it (1 < f < 7) and the correlated one up to
+    // f = 25, which Fig. 7's collapse here includes.
+    let granular = (1.0, 7.0 - 1e-9);
+    let correlated = (7.0, 25.0 + 1e-9);
+    /// One row: what is scaled, over which f, the paper's exponent (words, value), and the
+    /// scale read from the mean and from the fit.
+    struct Row {
+        quantity: &'static str,
+        range: (f64, f64),
+        paper: &'static str,
+        target: f64,
+        mean: fn(&Scales) -> (f64, f64),
+        x0: fn(&Scales) -> (f64, f64),
+    }
+    let rows = [
+        Row {
+            quantity: "size scale ∝ f^a, 1 < f < 7",
+            range: granular,
+            paper: "a = 1 (P(s, f) = f⁻¹Q(s/f): a characteristic size linear in f)",
+            target: 1.0,
+            mean: |s| s.mean_size,
+            x0: |s| s.size_x0,
+        },
+        Row {
+            quantity: "duration scale ∝ f^a, 1 < f < 7",
+            range: granular,
+            paper: "a = 0 (\"in leading order independent of f\")",
+            target: 0.0,
+            mean: |s| s.mean_duration_s,
+            x0: |s| s.duration_x0_s,
+        },
+        Row {
+            quantity: "duration scale ∝ f^a, 7 < f ≤ 25",
+            range: correlated,
+            paper: "a = ½ (P(τ, f) = f^−½ Q(τ/f^½))",
+            target: 0.5,
+            mean: |s| s.mean_duration_s,
+            x0: |s| s.duration_x0_s,
+        },
+        Row {
+            quantity: "size scale ∝ f^a, 7 < f ≤ 25",
+            range: correlated,
+            paper: "a = 1 (\"a mean characteristic avalanche size … proportional to f\")",
+            target: 1.0,
+            mean: |s| s.mean_size,
+            x0: |s| s.size_x0,
+        },
+    ];
+    for Row {
+        quantity,
+        range,
+        paper,
+        target,
+        mean,
+        x0,
+    } in rows
+    {
+        let Some((a, e, fs)) = scale_exponent(scales, range, mean) else {
+            let _ = writeln!(
+                md,
+                "| {quantity} | {paper} | n/a (fewer than two f) | n/a |"
+            );
+            continue;
+        };
+        let list = |fs: &[f64]| {
+            fs.iter()
+                .map(|f| format!("{f}"))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
+        let (fit_words, fit_verdict) = match scale_exponent(scales, range, x0) {
+            Some((b, be, bfs)) => (
+                format!("{} from the fits' x0 over f = {}", pm(b, be, 2), list(&bfs)),
+                verdict(b, be, target, bfs.len()),
+            ),
+            None => ("the fits' x0: n/a".to_string(), "n/a".to_string()),
+        };
+        let _ = writeln!(
+            md,
+            "| {quantity} | {paper} | {} from the mean over f = {}; {fit_words} | mean: {}; x0: {fit_verdict} |",
+            pm(a, e, 2),
+            list(&fs),
+            verdict(a, e, target, fs.len())
+        );
+    }
+    md
+}
+
 /// Band edges of s/x0 for the table of flow (B) by avalanche size (dimensionless).
 const FLOW_BANDS_X0: [f64; 6] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0];
 
@@ -1596,6 +1764,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let mut window_slopes: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); DURATION_WINDOWS.len()];
     let mut window_rows = String::new();
     let mut flow_band_rows = String::new();
+    // Per f: the scales of the size and duration distributions, for their f-dependence.
+    let mut scales: Vec<Scales> = Vec::new();
     // The f whose slope over all sizes has the largest χ²/dof, and that χ²/dof.
     let mut worst_chi2 = (f64::NAN, 0.0);
     for (k, (fk, av)) in by_force.iter().enumerate() {
@@ -1653,6 +1823,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             size_gammas.push((f, x.gamma, x.gamma_error));
         }
         let x0 = sfit.as_ref().map_or(f64::NAN, |x| x.x0);
+        scales.push(Scales::of(f, av, sfit.as_ref(), tfit.as_ref()));
         let _ = write!(
             window_rows,
             "| {f} | {} |",
@@ -1917,6 +2088,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         duration_tail_gamma0,
         "these durations",
     );
+    md.push_str(&scale_exponent_rows(&scales));
     let span = |v: &[(f64, f64)]| {
         (
             v.first().map_or(f64::NAN, |p| p.0),
@@ -2086,6 +2258,45 @@ mod tests {
         // A scaled window that would start below one particle, or an unknown x0: no slope.
         assert!(window(0.1, 1.0, true).slope(&avalanches, 5.0).is_err());
         assert!(window(0.1, 1.0, true).slope(&avalanches, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn a_scale_exponent_is_the_log_log_slope_over_its_range_of_f() {
+        // Mean sizes 3·f (5 % errors) and mean durations 0.01 s·√f (2 % errors) at f = 2..=24
+        // in steps of 2, with an outlier at f = 0 that the ranges leave out (f > lo), and one
+        // f without a duration (NaN) that is skipped.
+        let scales: Vec<Scales> = (0..=12)
+            .map(|k| {
+                let f = 2.0 * k as f64;
+                let size = if k == 0 { 1.0 } else { 3.0 * f };
+                let duration = if k == 5 { f64::NAN } else { 0.01 * f.sqrt() };
+                Scales {
+                    f,
+                    mean_size: (size, 0.05 * size),
+                    mean_duration_s: (duration, 0.02 * duration),
+                    size_x0: (f64::NAN, f64::NAN),
+                    duration_x0_s: (f64::NAN, f64::NAN),
+                }
+            })
+            .collect();
+        let (a, e, fs) = scale_exponent(&scales, (0.0, 7.0), |s| s.mean_size).unwrap();
+        assert!((a - 1.0).abs() < 1e-12, "{a}");
+        assert_eq!(fs, vec![2.0, 4.0, 6.0]);
+        // A power law exactly: no scatter, so the error is that of the error bars alone,
+        // 0.05/√Sxx with Sxx = Σ(ln f − mean)² = 0.6173 over ln 2, ln 4, ln 6: 0.0636.
+        assert!((e - 0.0636).abs() < 5e-4, "{e}");
+        let (b, _, fs) = scale_exponent(&scales, (7.0, 25.0), |s| s.mean_duration_s).unwrap();
+        assert!((b - 0.5).abs() < 1e-12, "{b}");
+        assert_eq!(fs, vec![8.0, 12.0, 14.0, 16.0, 18.0, 20.0, 22.0, 24.0]);
+        // No x0 at any f: no exponent.
+        assert!(scale_exponent(&scales, (0.0, 25.0), |s| s.size_x0).is_none());
+        let rows = scale_exponent_rows(&scales);
+        assert!(rows.contains("| size scale ∝ f^a, 1 < f < 7 |"), "{rows}");
+        assert!(rows.contains("1.00 ± 0.0"), "{rows}");
+        assert!(
+            rows.contains("the fits' x0: n/a | mean: yes (within 2σ); x0: n/a |"),
+            "{rows}"
+        );
     }
 
     #[test]
