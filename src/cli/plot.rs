@@ -23,8 +23,11 @@ pub struct Plot {
     pub series: Vec<Series>,
 }
 
-pub const COLORS: [&str; 8] = [
+/// Series colours, distinct for up to 12 series (the report's figures have one per f: nine
+/// for set (a)). Black and gray are left for fits and guide lines.
+pub const COLORS: [&str; 12] = [
     "#1f77b4", "#d62728", "#2ca02c", "#9467bd", "#ff7f0e", "#8c564b", "#e377c2", "#17becf",
+    "#bcbd22", "#000080", "#ff1493", "#006400",
 ];
 
 fn nice_ticks(lo: f64, hi: f64) -> Vec<f64> {
@@ -56,8 +59,10 @@ fn fmt_tick(v: f64) -> String {
 
 impl Plot {
     pub fn svg(&self) -> String {
-        let (w, h) = (640.0, 440.0);
-        let (ml, mr, mt, mb) = (70.0, 20.0, 40.0, 55.0);
+        // The legend stands right of the plot area, not over the data.
+        let legend_width = 170.0;
+        let (w, h) = (640.0 + legend_width, 440.0);
+        let (ml, mr, mt, mb) = (70.0, 20.0 + legend_width, 40.0, 55.0);
         let tx = |v: f64| if self.log_x { v.log10() } else { v };
         let ty = |v: f64| if self.log_y { v.log10() } else { v };
         let ok = |x: f64, y: f64| {
@@ -100,7 +105,7 @@ impl Plot {
              <text transform=\"translate(16 {}) rotate(-90)\" text-anchor=\"middle\">{}</text>\n",
             w - ml - mr,
             h - mt - mb,
-            w / 2.0,
+            (w + ml - mr) / 2.0,
             esc(&self.title),
             (w + ml - mr) / 2.0,
             h - 12.0,
@@ -166,7 +171,7 @@ impl Plot {
                 }
             }
             let ly = mt + 16.0 + 16.0 * k as f64;
-            let _ = writeln!(s, "<rect x=\"{:.0}\" y=\"{:.0}\" width=\"12\" height=\"3\" fill=\"{}\"/><text x=\"{:.0}\" y=\"{:.0}\">{}</text>", w - mr - 170.0, ly - 4.0, ser.color, w - mr - 152.0, ly, esc(&ser.label));
+            let _ = writeln!(s, "<rect x=\"{:.0}\" y=\"{:.0}\" width=\"12\" height=\"3\" fill=\"{}\"/><text x=\"{:.0}\" y=\"{:.0}\">{}</text>", w - mr + 12.0, ly - 4.0, ser.color, w - mr + 30.0, ly, esc(&ser.label));
         }
         s.push_str("</svg>\n");
         s

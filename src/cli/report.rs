@@ -2134,6 +2134,32 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             "between the two f"
         )
     );
+    // Guides on the duration-size plot: s ∝ τ (slope 1) and s ∝ τ² (slope ½), both through the
+    // lowest ⟨τ⟩ at s = 2, from s = 2 to the largest size plotted.
+    let plotted = dvs.series.iter().flat_map(|p| p.points.iter());
+    let start = plotted
+        .clone()
+        .filter(|p| p.0 == 2.0 && p.1 > 0.0)
+        .map(|p| p.1)
+        .fold(f64::INFINITY, f64::min);
+    let largest = plotted.map(|p| p.0).fold(0.0, f64::max);
+    if start.is_finite() && largest > 2.0 {
+        for (exponent, label, color) in [
+            (1.0, "slope 1: s ∝ τ", "gray"),
+            (0.5, "slope ½: s ∝ τ²", "black"),
+        ] {
+            dvs.series.push(Series {
+                label: label.into(),
+                points: [2.0, largest]
+                    .iter()
+                    .map(|&s| (s, start * (s / 2.0).powf(exponent), 0.0))
+                    .collect(),
+                color,
+                line: true,
+                markers: false,
+            });
+        }
+    }
     for (name, plot) in [
         ("fig3_sizes.svg", &sizes_plot),
         ("fig3_durations.svg", &dur_plot),
