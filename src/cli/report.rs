@@ -1487,7 +1487,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let mut flow_plot = Plot {
         title: "Average avalanche flow (paper Fig. 5)".into(),
         x_label: "interparticle force ratio f".into(),
-        y_label: "particles per second".into(),
+        y_label: "particles per second, reading (A): 1/slope of ⟨τ⟩(s)".into(),
         log_x: false,
         log_y: false,
         series: Vec::new(),
