@@ -578,6 +578,54 @@ fn scale_exponent_rows(scales: &[Scales]) -> String {
     md
 }
 
+/// The smallest avalanche whose shape in time the report reads (particles): below it a share
+/// of a few inner grains is too coarse to say much.
+const SHAPE_MIN_SIZE: u64 = 10;
+
+/// The outflow events (steps) of avalanche `a` among a run's events `steps` (in step order):
+/// those from its first step to its last.
+///
+/// # Errors
+/// When their number is not the avalanche's size: `avalanches.csv` and `outflow.csv` do not
+/// belong together.
+fn avalanche_events<'a>(steps: &'a [u64], a: &Avalanche) -> Result<&'a [u64], String> {
+    let lo = steps.partition_point(|&t| t < a.start_step);
+    let hi = steps.partition_point(|&t| t <= a.end_step);
+    if (hi - lo) as u64 != a.size {
+        return Err(format!(
+            "the avalanche starting at step {} has {} grains in avalanches.csv but {} outflow \
+             events in outflow.csv",
+            a.start_step,
+            a.size,
+            hi - lo
+        ));
+    }
+    Ok(&steps[lo..hi])
+}
+
+/// The share of an avalanche's inner outflow events (all but the first and the last) that come
+/// before the middle of its duration, an event at the middle counting half: 0.5 for a steady
+/// outflow (any profile symmetric in time), below 0.5 for one that speeds up. `steps` are the
+/// avalanche's events (steps), in order; `None` for fewer than three events or no duration.
+fn first_half_share(steps: &[u64]) -> Option<f64> {
+    let (&first, &last) = (steps.first()?, steps.last()?);
+    if steps.len() < 3 || last == first {
+        return None;
+    }
+    let inner = &steps[1..steps.len() - 1];
+    // In doubled steps, so the middle is an integer.
+    let middle = first + last;
+    let count: f64 = inner
+        .iter()
+        .map(|&t| match (2 * t).cmp(&middle) {
+            std::cmp::Ordering::Less => 1.0,
+            std::cmp::Ordering::Equal => 0.5,
+            std::cmp::Ordering::Greater => 0.0,
+        })
+        .sum();
+    Some(count / inner.len() as f64)
+}
+
 /// Band edges of s/x0 for the table of flow (B) by avalanche size (dimensionless).
 const FLOW_BANDS_X0: [f64; 6] = [0.1, 0.2, 0.5, 1.0, 2.0, 5.0];
 
@@ -1688,6 +1736,8 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     // Per f: the gaps (s) between consecutive outflow events of one avalanche, pooled over
     // the runs (never across two runs).
     let mut inner_gaps: BTreeMap<i64, Vec<f64>> = BTreeMap::new();
+    // Per f: (size, first-half share) of every avalanche of at least SHAPE_MIN_SIZE grains.
+    let mut shapes: BTreeMap<i64, Vec<(u64, f64)>> = BTreeMap::new();
     for r in &rs {
         let key = f_key(r.num("f"));
         by_force
@@ -1695,6 +1745,15 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             .or_default()
             .extend(avalanches[r.name.as_str()].iter().cloned());
         let (steps, dt) = (r.steady_outflow_steps()?, r.time_step_s());
+        for a in avalanches[r.name.as_str()]
+            .iter()
+            .filter(|a| a.size >= SHAPE_MIN_SIZE)
+        {
+            let events = avalanche_events(&steps, a).map_err(|e| format!("{}: {e}", r.name))?;
+            if let Some(share) = first_half_share(events) {
+                shapes.entry(key).or_default().push((a.size, share));
+            }
+        }
         inner_gaps.entry(key).or_default().extend(
             steps
                 .windows(2)
@@ -1764,6 +1823,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
     let mut window_slopes: Vec<Vec<(f64, f64, f64)>> = vec![Vec::new(); DURATION_WINDOWS.len()];
     let mut window_rows = String::new();
     let mut flow_band_rows = String::new();
+    let mut shape_rows = String::new();
     // Per f: the scales of the size and duration distributions, for their f-dependence.
     let mut scales: Vec<Scales> = Vec::new();
     // The f whose slope over all sizes has the largest χ²/dof, and that χ²/dof.
@@ -1847,6 +1907,38 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
             let _ = write!(window_rows, " {cell} |");
         }
         window_rows.push('\n');
+        // The avalanches' shape in time: all, and below and above x0/2.
+        {
+            let list = shapes.get(fk).map_or(&[][..], |v| v.as_slice());
+            // Split at x0/2 only where that leaves avalanches of the shape's size below it.
+            let half = 0.5 * x0;
+            let split = half.is_finite() && half > SHAPE_MIN_SIZE as f64;
+            let cell = |keep: &dyn Fn(u64) -> bool| {
+                let v: Vec<f64> = list.iter().filter(|p| keep(p.0)).map(|p| p.1).collect();
+                if v.len() < 5 {
+                    return format!("— ({})", v.len());
+                }
+                let n = v.len() as f64;
+                let m = v.iter().sum::<f64>() / n;
+                let se = (sample_variance(v.iter().copied(), m, n) / n).sqrt();
+                format!("{m:.3} ± {se:.3} ({})", v.len())
+            };
+            let _ = writeln!(
+                shape_rows,
+                "| {f} | {} | {} | {} |",
+                cell(&|_| true),
+                if split {
+                    cell(&|s| (s as f64) < half)
+                } else {
+                    "n/a".into()
+                },
+                if split {
+                    cell(&|s| (s as f64) >= half)
+                } else {
+                    "n/a".into()
+                },
+            );
+        }
         // Flow (B) inside the avalanches of each band of s/x0 (where x0 is a size of them).
         if x0.is_finite() && FLOW_BANDS_X0[0] * x0 >= 1.0 {
             let _ = write!(flow_band_rows, "| {f} |");
@@ -1977,6 +2069,12 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
         );
         let _ = writeln!(md, "|---|---|{}", "---|".repeat(DURATION_WINDOWS.len()));
         md.push_str(&window_rows);
+    }
+    if !shape_rows.is_empty() {
+        let _ = writeln!(md, "\nThe shape of an avalanche in time: the share of its inner grains (all but the first and the last) that leave before half its duration, ties counting half, over the avalanches of at least {SHAPE_MIN_SIZE} grains (mean ± its standard error, and how many), split at half the size fit's x0 where that is above {SHAPE_MIN_SIZE}. A steady outflow gives 0.5, one that speeds up less (uniform acceleration from rest, N ∝ t², the paper's free fall of a cluster: 0.25 for large s), one that slows down more.\n");
+        let _ = writeln!(md, "| f | all | s < x0/2 | s ≥ x0/2 |");
+        let _ = writeln!(md, "|---|---|---|---|");
+        md.push_str(&shape_rows);
     }
     if !flow_band_rows.is_empty() {
         let _ = writeln!(md, "\nFlow (B), Σ(s − 1)/Στ, inside the avalanches of each band of s/x0 (1/s, ± the error of a ratio of sums over the f's avalanches, which leaves out that its piles differ; in brackets the avalanches; — for fewer than 5). Where it rises with s, bigger avalanches flow faster (⟨τ⟩(s) grows slower than s); where it is flat, τ ∝ s.\n");
@@ -2323,6 +2421,45 @@ mod tests {
             rows.contains("the fits' x0: n/a | mean: yes (within 2σ); x0: n/a |"),
             "{rows}"
         );
+    }
+
+    #[test]
+    fn an_avalanche_that_speeds_up_has_fewer_grains_in_its_first_half() {
+        // Steady: events every 100 steps; the middle event (k = 5 of 0..=10) counts half.
+        let steady: Vec<u64> = (0..=10).map(|k| 1000 + 100 * k).collect();
+        assert_eq!(first_half_share(&steady), Some(0.5));
+        // Any profile symmetric in time gives 0.5: gaps 1, 5, 9, 5, 1.
+        assert_eq!(first_half_share(&[0, 1, 6, 15, 20, 21]), Some(0.5));
+        // Uniform acceleration from rest, N(t) ∝ t²: event k at t_k = √(k/n)·T. For n = 1000
+        // the inner events before T/2 are k = 1..=249, and k = 250 falls on T/2 exactly (half):
+        // 249.5 of 999.
+        let n = 1000u64;
+        let accelerating: Vec<u64> = (0..=n)
+            .map(|k| (1e9 * (k as f64 / n as f64).sqrt()).round() as u64)
+            .collect();
+        let share = first_half_share(&accelerating).unwrap();
+        assert!((share - 249.5 / 999.0).abs() < 1e-12, "{share}");
+        // An avalanche's events are found among a run's, and must be as many as its size.
+        let avalanche = |size, start_step, end_step| Avalanche {
+            size,
+            start_step,
+            end_step,
+            duration_steps: end_step - start_step,
+            duration_s: 0.0,
+        };
+        let run_steps = [10, 500, 600, 700, 900, 5000];
+        assert_eq!(
+            avalanche_events(&run_steps, &avalanche(4, 500, 900)),
+            Ok(&run_steps[1..5])
+        );
+        let e = avalanche_events(&run_steps, &avalanche(5, 500, 900)).unwrap_err();
+        assert!(
+            e.contains("has 5 grains in avalanches.csv but 4 outflow events"),
+            "{e}"
+        );
+        // Too few events, or no duration: no share.
+        assert_eq!(first_half_share(&[5, 9]), None);
+        assert_eq!(first_half_share(&[7, 7, 7]), None);
     }
 
     #[test]
