@@ -410,6 +410,41 @@ const DURATION_WINDOWS: [DurationWindow; 5] = [
     },
 ];
 
+impl DurationWindow {
+    /// The window's sizes [lo, hi) (particles), given the characteristic size `x0`
+    /// (particles). A scaled window is empty (NaN bounds) when x0 is unknown or the window
+    /// would start below one particle: then x0 is no size of that f's avalanches (at f = 0 it
+    /// is 0.08) and the window would hold the smallest avalanches only.
+    fn bounds(self, x0: f64) -> (f64, f64) {
+        if self.scaled {
+            if x0.is_finite() && self.lo * x0 >= 1.0 {
+                (self.lo * x0, self.hi * x0)
+            } else {
+                (f64::NAN, f64::NAN)
+            }
+        } else {
+            (self.lo, self.hi)
+        }
+    }
+
+    /// The slope of ⟨τ⟩(s) over the avalanches in the window (`duration_size_exponent`), with
+    /// how many of them have size ≥ 2.
+    fn slope(
+        self,
+        avalanches: &[Avalanche],
+        x0: f64,
+    ) -> Result<(DurationSizeExponent, usize), StatsError> {
+        let (lo, hi) = self.bounds(x0);
+        let inside: Vec<Avalanche> = avalanches
+            .iter()
+            .copied()
+            .filter(|a| a.size as f64 >= lo && (a.size as f64) < hi)
+            .collect();
+        let exponent = duration_size_exponent(&inside)?;
+        Ok((exponent, inside.iter().filter(|a| a.size >= 2).count()))
+    }
+}
+
 /// The scales of one f's avalanches: means over the avalanches, and the fits' x0; each (value,
 /// standard error), NaN when unknown.
 #[derive(Clone, Copy, Debug)]
@@ -613,11 +648,11 @@ fn first_half_share(steps: &[u64]) -> Option<f64> {
         return None;
     }
     let inner = &steps[1..steps.len() - 1];
-    // In doubled steps, so the middle is an integer.
-    let middle = first + last;
+    // In doubled steps (u128: no overflow), so the middle is an integer.
+    let middle = first as u128 + last as u128;
     let count: f64 = inner
         .iter()
-        .map(|&t| match (2 * t).cmp(&middle) {
+        .map(|&t| match (2 * t as u128).cmp(&middle) {
             std::cmp::Ordering::Less => 1.0,
             std::cmp::Ordering::Equal => 0.5,
             std::cmp::Ordering::Greater => 0.0,
@@ -646,41 +681,6 @@ fn flow_in_band(
         })
         .collect();
     avalanche_flow_ratio(&inside, FlowCount::Gaps)
-}
-
-impl DurationWindow {
-    /// The window's sizes [lo, hi) (particles), given the characteristic size `x0`
-    /// (particles). A scaled window is empty (NaN bounds) when x0 is unknown or the window
-    /// would start below one particle: then x0 is no size of that f's avalanches (at f = 0 it
-    /// is 0.08) and the window would hold the smallest avalanches only.
-    fn bounds(self, x0: f64) -> (f64, f64) {
-        if self.scaled {
-            if x0.is_finite() && self.lo * x0 >= 1.0 {
-                (self.lo * x0, self.hi * x0)
-            } else {
-                (f64::NAN, f64::NAN)
-            }
-        } else {
-            (self.lo, self.hi)
-        }
-    }
-
-    /// The slope of ⟨τ⟩(s) over the avalanches in the window (`duration_size_exponent`), with
-    /// how many of them have size ≥ 2.
-    fn slope(
-        self,
-        avalanches: &[Avalanche],
-        x0: f64,
-    ) -> Result<(DurationSizeExponent, usize), StatsError> {
-        let (lo, hi) = self.bounds(x0);
-        let inside: Vec<Avalanche> = avalanches
-            .iter()
-            .copied()
-            .filter(|a| a.size as f64 >= lo && (a.size as f64) < hi)
-            .collect();
-        let exponent = duration_size_exponent(&inside)?;
-        Ok((exponent, inside.iter().filter(|a| a.size >= 2).count()))
-    }
 }
 
 /// The f at which the log-log slope of ⟨τ⟩(s) (per f, ascending: (f, slope, its error)) first
