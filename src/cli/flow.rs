@@ -288,6 +288,9 @@ impl FlowReading {
             Ok(x) => Json::Num(x),
             Err(_) => Json::Null,
         };
+        // An integer label (seed, k, steps) as an exact JSON integer: a u64 seed need not fit
+        // a float.
+        let integer = |v: &str| v.parse::<u64>().map_or(Json::Null, Json::Int);
         let text = |v: &str| match v {
             "?" => Json::Null,
             v => Json::Str(v.to_string()),
@@ -296,10 +299,10 @@ impl FlowReading {
             ("run", Json::Str(self.dir.clone()).render()),
             ("f", number(&self.f).render()),
             ("set", text(&self.set).render()),
-            ("seed", number(&self.seed).render()),
-            ("magnetic_refresh_interval", number(&self.k).render()),
+            ("seed", integer(&self.seed).render()),
+            ("magnetic_refresh_interval", integer(&self.k).render()),
             ("finished", Json::Bool(self.finished).render()),
-            ("steps", number(&self.steps).render()),
+            ("steps", integer(&self.steps).render()),
             (
                 "config_error",
                 self.config_error
