@@ -529,6 +529,8 @@ fn scale_exponent_rows(scales: &[Scales]) -> String {
     // f = 25, which Fig. 7's collapse here includes.
     let granular = (1.0, 7.0 - 1e-9);
     let correlated = (7.0, 25.0 + 1e-9);
+    // The paper's range read strictly, without f = 25.
+    let correlated_strict = (7.0, 25.0 - 1e-9);
     /// One row: what is scaled, over which f, the paper's exponent (words, value), and the
     /// scale read from the mean and from the fit.
     struct Row {
@@ -565,8 +567,24 @@ fn scale_exponent_rows(scales: &[Scales]) -> String {
             x0: |s| s.duration_x0_s,
         },
         Row {
+            quantity: "duration scale ∝ f^a, 7 < f < 25",
+            range: correlated_strict,
+            paper: "a = ½ (P(τ, f) = f^−½ Q(τ/f^½))",
+            target: 0.5,
+            mean: |s| s.mean_duration_s,
+            x0: |s| s.duration_x0_s,
+        },
+        Row {
             quantity: "size scale ∝ f^a, 7 < f ≤ 25",
             range: correlated,
+            paper: "a = 1 (\"a mean characteristic avalanche size … proportional to f\")",
+            target: 1.0,
+            mean: |s| s.mean_size,
+            x0: |s| s.size_x0,
+        },
+        Row {
+            quantity: "size scale ∝ f^a, 7 < f < 25",
+            range: correlated_strict,
             paper: "a = 1 (\"a mean characteristic avalanche size … proportional to f\")",
             target: 1.0,
             mean: |s| s.mean_size,
