@@ -467,15 +467,6 @@ impl Scales {
         size_fit: Option<&StretchedExponentialFit>,
         duration_fit: Option<&StretchedExponentialFit>,
     ) -> Scales {
-        // Mean and its standard error sd/√n (NaN for fewer than two values).
-        let mean = |v: &[f64]| {
-            let n = v.len() as f64;
-            if v.len() < 2 {
-                return (f64::NAN, f64::NAN);
-            }
-            let m = v.iter().sum::<f64>() / n;
-            (m, (sample_variance(v.iter().copied(), m, n) / n).sqrt())
-        };
         let sizes: Vec<f64> = avalanches.iter().map(|a| a.size as f64).collect();
         let durations: Vec<f64> = avalanches
             .iter()
@@ -488,8 +479,8 @@ impl Scales {
         };
         Scales {
             f,
-            mean_size: mean(&sizes),
-            mean_duration_s: mean(&durations),
+            mean_size: mean_with_error(&sizes),
+            mean_duration_s: mean_with_error(&durations),
             size_x0: x0(size_fit),
             duration_x0_s: x0(duration_fit),
         }
@@ -1196,6 +1187,19 @@ fn f_key(f: f64) -> i64 {
 /// The sample variance (n − 1) of `values` about their `mean`.
 fn sample_variance(values: impl Iterator<Item = f64>, mean: f64, n: f64) -> f64 {
     values.map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)
+}
+
+/// The mean of `values` and its standard error sd/√n (NaN for fewer than two values).
+fn mean_with_error(values: &[f64]) -> (f64, f64) {
+    if values.len() < 2 {
+        return (f64::NAN, f64::NAN);
+    }
+    let n = values.len() as f64;
+    let m = values.iter().sum::<f64>() / n;
+    (
+        m,
+        (sample_variance(values.iter().copied(), m, n) / n).sqrt(),
+    )
 }
 
 /// Runs of one set, averaged over seeds per f: (f, mean, error of the mean) for `key`/`err`;
@@ -1936,9 +1940,7 @@ pub fn report(sweep_dirs: &[PathBuf], out: &Path, command: &str) -> Result<(), S
                 if v.len() < 5 {
                     return format!("— ({})", v.len());
                 }
-                let n = v.len() as f64;
-                let m = v.iter().sum::<f64>() / n;
-                let se = (sample_variance(v.iter().copied(), m, n) / n).sqrt();
+                let (m, se) = mean_with_error(&v);
                 format!("{m:.3} ± {se:.3} ({})", v.len())
             };
             let _ = writeln!(
