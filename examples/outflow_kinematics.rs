@@ -37,12 +37,39 @@
 //! configuration, e.g. `--param removal=below_bottom` for the other reading of the removal rule
 //! (`magpile::Removal`). `--final FILE` writes the grains at the end as a run's `final.txt` does
 //! (`magpile surface --svg OUT FILE` draws it).
+//!
+//! With `--starts FILE` it also writes, for every kept event, where the grain set off:
+//! `step,id,start_step,start_dx_m,start_y_m,rested,go_step,go_dx_m,go_y_m`. Every 20 steps
+//! (0.1 ms at 5 µs) each grain slower than 5 mm/s is marked at rest there and then; a grain's
+//! start is its last such mark before it left (`rested = 1`). 5 mm/s is a diameter in about
+//! 0.16 s, slow beside the 0.3 m/s of a falling grain, and falling from rest a grain passes it
+//! within 0.5 ms. A grain that never was that slow since it was inserted (it rolled straight
+//! through) has its first sample as its start (`rested = 0`). A grain that stops for a moment
+//! on its way down starts again from there. `go` is the same with 50 mm/s (a fall from rest
+//! passes it within 5 ms, 0.13 mm down): the last moment the grain was still slow, i.e. where
+//! its final run-out began, which may be well after a slow creep from its rest.
 
 use magpile::measure::avalanches::PAPER_GAP_THRESHOLD_STEPS;
 use magpile::measure::snapshot::read_snapshot;
 use magpile::{Config, World};
 use std::collections::HashMap;
 use std::io::Write;
+
+/// Where and when a grain was last at rest (see `--starts`).
+#[derive(Clone, Copy)]
+struct Start {
+    step: u64,
+    dx: f64,
+    y: f64,
+    rested: bool,
+}
+
+/// Steps between the samples of `--starts` (0.1 ms at the paper's 5 µs).
+const START_SAMPLE_STEPS: u64 = 20;
+/// Below this speed (m/s) a grain counts as at rest for `--starts`.
+const REST_SPEED: f64 = 5e-3;
+/// Below this speed (m/s) a grain has not yet begun its run-out (`go` of `--starts`).
+const GO_SPEED: f64 = 5e-2;
 
 #[derive(Clone, Copy)]
 struct Crossing {
@@ -59,13 +86,14 @@ fn main() {
     let csv_path = take_flag(&mut args, "--csv");
     let from_csv = take_flag(&mut args, "--from-csv");
     let final_path = take_flag(&mut args, "--final");
+    let starts_path = take_flag(&mut args, "--starts");
     let mut params = Vec::new();
     while let Some(p) = take_flag(&mut args, "--param") {
         params.push(p);
     }
     let positional = args;
     let Some(dir) = positional.first() else {
-        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--param NAME=VALUE]... [--csv FILE] [--final FILE] | RUN_DIR --from-csv FILE");
+        eprintln!("usage: outflow_kinematics RUN_DIR [INSERTIONS] [WARMUP] [--param NAME=VALUE]... [--csv FILE] [--starts FILE] [--final FILE] | RUN_DIR --from-csv FILE");
         std::process::exit(2)
     };
     let insertions: u64 = positional
@@ -113,9 +141,37 @@ fn main() {
     let margin = 1e-3;
     let mut near: HashMap<u64, Crossing> = HashMap::new();
     let mut kept: Vec<Crossing> = Vec::new();
+    let mut last_rest: HashMap<u64, Start> = HashMap::new();
+    let mut last_slow: HashMap<u64, Start> = HashMap::new();
+    let mut kept_starts: Vec<(Start, Start)> = Vec::new();
     for _ in 0..total_steps {
         near.clear();
         let (vx, vy) = world.velocities();
+        if starts_path.is_some() && world.step_count().is_multiple_of(START_SAMPLE_STEPS) {
+            let step = world.step_count();
+            for (i, &id) in world.ids().iter().enumerate() {
+                let here = Start {
+                    step,
+                    dx: world.x()[i] - l,
+                    y: world.y()[i],
+                    rested: true,
+                };
+                let speed = vx[i].hypot(vy[i]);
+                for (map, below) in [
+                    (&mut last_rest, speed < REST_SPEED),
+                    (&mut last_slow, speed < GO_SPEED),
+                ] {
+                    if below {
+                        map.insert(id, here);
+                    } else {
+                        map.entry(id).or_insert(Start {
+                            rested: false,
+                            ..here
+                        });
+                    }
+                }
+            }
+        }
         for (i, &id) in world.ids().iter().enumerate() {
             let (dx, y) = (world.x()[i] - l, world.y()[i]);
             if dx > -margin || y < margin {
@@ -135,8 +191,16 @@ fn main() {
         world.step(1).expect("step");
         let pending = world.pending_outflow().len();
         for e in world.take_outflow(pending) {
+            let start = last_rest.remove(&e.id).zip(last_slow.remove(&e.id));
             if e.step < first_kept {
                 continue;
+            }
+            if starts_path.is_some() {
+                // Every grain is sampled at step 0 and then every 20 steps, and a grain
+                // inserted is sampled within 20 steps; one that left sooner has no start.
+                kept_starts.push(start.unwrap_or_else(|| {
+                    panic!("grain {} left without a sample of its start", e.id)
+                }));
             }
             let mut c = *near
                 .get(&e.id)
@@ -174,6 +238,22 @@ fn main() {
                 out,
                 "{},{},{},{},{},{}",
                 c.step, c.id, c.dx, c.y, c.vx, c.vy
+            )
+            .unwrap();
+        }
+    }
+    if let Some(path) = starts_path {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&path).expect("starts"));
+        writeln!(
+            out,
+            "step,id,start_step,start_dx_m,start_y_m,rested,go_step,go_dx_m,go_y_m"
+        )
+        .unwrap();
+        for (c, (s, g)) in kept.iter().zip(&kept_starts) {
+            writeln!(
+                out,
+                "{},{},{},{},{},{},{},{},{}",
+                c.step, c.id, s.step, s.dx, s.y, s.rested as u8, g.step, g.dx, g.y
             )
             .unwrap();
         }
