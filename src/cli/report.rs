@@ -1226,7 +1226,11 @@ fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64
                 return None;
             }
             let n = vals.len() as f64;
-            let mean = vals.iter().map(|v| v.0).sum::<f64>() / n;
+            let values: Vec<f64> = vals.iter().map(|v| v.0).collect();
+            let (mean, scatter) = match values[..] {
+                [one] => (one, 0.0),
+                _ => mean_with_error(&values),
+            };
             // Independent seeds: the within-run errors combined, or the seeds' own scatter
             // (sd/√n) if that is larger. It usually is: a seed's pile keeps what it built early
             // (the grains frozen on the sticky bottom, and the static core under the flowing
@@ -1239,11 +1243,6 @@ fn by_f_with(runs: &[&Run], value: impl Fn(&Run) -> (f64, f64)) -> Vec<(f64, f64
                 .sum::<f64>())
             .sqrt()
                 / n;
-            let scatter = if vals.len() >= 2 {
-                (sample_variance(vals.iter().map(|v| v.0), mean, n) / n).sqrt()
-            } else {
-                0.0
-            };
             Some((f as f64 / 1000.0, mean, within.max(scatter)))
         })
         .collect()
