@@ -55,7 +55,8 @@ use magpile::{Config, World};
 use std::collections::HashMap;
 use std::io::Write;
 
-/// Where and when a grain was last at rest (see `--starts`).
+/// Where and when a grain was last slower than a speed (at rest, or not yet running; see
+/// `--starts`); `rested` is false if it never was since it was inserted.
 #[derive(Clone, Copy)]
 struct Start {
     step: u64,
