@@ -63,15 +63,19 @@ def quantile(sorted_values, q):
 
 
 def slope(xs, ys, ws=None):
-    """Weighted least-squares slope and its error (from the weights if given, else from the
-    scatter)."""
+    """Least-squares slope and its error: with weights ws (1/variance of each y), the error
+    from the weights alone, 1/sqrt(sum w (x - mean x)^2); without, from the scatter about the
+    line."""
     n = len(xs)
+    weighted = ws is not None
     ws = ws or [1.0] * n
     sw = sum(ws)
     mx = sum(w * x for w, x in zip(ws, xs)) / sw
     my = sum(w * y for w, y in zip(ws, ys)) / sw
     sxx = sum(w * (x - mx) ** 2 for w, x in zip(ws, xs))
     b = sum(w * (x - mx) * (y - my) for w, x, y in zip(ws, xs, ys)) / sxx
+    if weighted:
+        return b, 1 / sxx ** 0.5
     if n <= 2:
         return b, float("nan")
     resid = sum(w * (y - my - b * (x - mx)) ** 2 for w, x, y in zip(ws, xs, ys))
@@ -175,11 +179,7 @@ def report(paths, go):
         xs = [math.log(f) for f, _, _ in high]
         ys = [math.log(c[k][0]) for _, _, c in high]
         ws = [(c[k][0] / c[k][1]) ** 2 for _, _, c in high]
-        b, _ = slope(xs, ys, ws)
-        # The error of a weighted fit from the weights alone: 1/sqrt(sum w (x - mean x)^2).
-        sw = sum(ws)
-        mx = sum(w * x for w, x in zip(ws, xs)) / sw
-        err = 1 / sum(w * (x - mx) ** 2 for w, x in zip(ws, xs)) ** 0.5
+        b, err = slope(xs, ys, ws)
         print(f"| {label} | {b:.2f} ± {err:.2f} |")
     pooled = [d for _, big, _ in high for d in big if d["tau"] > 0]
     print()
