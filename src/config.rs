@@ -60,6 +60,35 @@ pub enum Removal {
     BeyondCutoffBelowBottom,
 }
 
+/// How the dipole forces follow the grains.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DipoleUpdate {
+    /// Every pair within the cutoff evaluated at the current positions, every step: the
+    /// paper's model as written (with `magnetic_refresh_interval` = 1).
+    Exact,
+    /// Every pair force evaluated at reference positions within `dipole_displacement_bound`
+    /// of the current ones; a pair is re-evaluated only when one of its grains moved farther
+    /// than the bound from its reference (`docs/dipole_update.md`). A bound of 0 is the exact
+    /// model.
+    Bounded,
+}
+
+impl DipoleUpdate {
+    /// The name in `config.txt`, `--param` and the C API's documentation.
+    pub fn name(self) -> &'static str {
+        match self {
+            DipoleUpdate::Exact => "exact",
+            DipoleUpdate::Bounded => "bounded",
+        }
+    }
+}
+
+/// The default displacement bound δ of [`DipoleUpdate::Bounded`] (m): 5·10⁻⁴ of the paper's
+/// mean diameter of 0.8 mm. Measured in `docs/dipole_update.md`: the largest force error along
+/// flowing piles at f = 6 and 25 is more than ten times below that of the multiple-time-step
+/// mode with k = 10.
+pub const DEFAULT_DIPOLE_DISPLACEMENT_BOUND: f64 = 4e-7;
+
 /// The paper's three sets of simulations.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PaperSet {
@@ -133,6 +162,14 @@ pub struct Config {
     /// evaluated every step. It divides the cost of the dipoles by about k; how far k can go
     /// without changing a pile's statistics is measured in `docs/multiple_time_step.md`.
     pub magnetic_refresh_interval: u64,
+    /// How the dipole forces follow the grains: [`DipoleUpdate::Bounded`] (the default) or
+    /// [`DipoleUpdate::Exact`]. The bounded mode needs `magnetic_refresh_interval` = 1.
+    pub dipole_update: DipoleUpdate,
+    /// Displacement bound δ (m, ≥ 0) of [`DipoleUpdate::Bounded`]: every pair force is the
+    /// paper's Eq. (1) at positions within δ of the current ones. Default
+    /// [`DEFAULT_DIPOLE_DISPLACEMENT_BOUND`]; ignored (and not allowed to be negative) in the
+    /// exact mode.
+    pub dipole_displacement_bound: f64,
     /// Whether the frictional left wall at x = 0 is present.
     pub left_wall: bool,
     /// The bottom at y = 0, 0 ≤ x ≤ L.
@@ -206,6 +243,8 @@ impl Default for Config {
             side_wall_fraction: 0.0,
             max_speed: 50.0,
             magnetic_refresh_interval: 1,
+            dipole_update: DipoleUpdate::Bounded,
+            dipole_displacement_bound: DEFAULT_DIPOLE_DISPLACEMENT_BOUND,
         }
     }
 }
@@ -325,6 +364,11 @@ impl Config {
                 "magnetic_refresh_interval",
                 c.magnetic_refresh_interval.to_string(),
             ),
+            ("dipole_update", c.dipole_update.name().to_string()),
+            (
+                "dipole_displacement_bound",
+                c.dipole_displacement_bound.to_string(),
+            ),
         ]
     }
 
@@ -376,6 +420,12 @@ impl Config {
             "max_speed" => "m/s; a faster grain stops the run as unstable",
             "magnetic_refresh_interval" => {
                 "steps; magnetic forces every k steps (1: the paper's model)"
+            }
+            "dipole_update" => {
+                "bounded (pair forces at positions within the bound) | exact (every pair every step)"
+            }
+            "dipole_displacement_bound" => {
+                "m; bounded mode: largest distance of a pair force's positions from the current ones"
             }
             _ => return None,
         })
@@ -473,6 +523,18 @@ impl Config {
             "side_wall_fraction" => c.side_wall_fraction = num(v)?,
             "max_speed" => c.max_speed = num(v)?,
             "magnetic_refresh_interval" => c.magnetic_refresh_interval = int(v)?,
+            "dipole_update" => {
+                c.dipole_update = match v {
+                    "exact" => DipoleUpdate::Exact,
+                    "bounded" => DipoleUpdate::Bounded,
+                    _ => {
+                        return Err(Error::InvalidArgument(format!(
+                            "dipole_update: `{v}` is not `exact` or `bounded`"
+                        )))
+                    }
+                }
+            }
+            "dipole_displacement_bound" => c.dipole_displacement_bound = num(v)?,
             _ => {
                 return Err(Error::InvalidArgument(format!(
                     "unknown parameter `{name}`"
@@ -487,11 +549,17 @@ impl Config {
     /// `magpile run --list-params` reads back as the defaults): a run's file gives back its
     /// configuration to the bit. A name the text does not give keeps its default, so a file
     /// written before a parameter existed reads as that parameter's default (e.g.
-    /// `magnetic_refresh_interval = 1`, every step). Every `config.txt` ever written names
-    /// `removal`, whose default changed in 0.2.0. Fails on a line without ` = `, a
-    /// repeated name, or what [`Config::set_parameter`] refuses; the message gives the line.
+    /// `magnetic_refresh_interval = 1`, every step). Two names are the exception, because
+    /// their default changed: every `config.txt` ever written names `removal` (default changed
+    /// in 0.2.0), and a text without `dipole_update` was written before it existed (0.3.0),
+    /// when every run was in the exact mode, so it reads as `dipole_update = exact`. Fails on
+    /// a line without ` = `, a repeated name, or what [`Config::set_parameter`] refuses; the
+    /// message gives the line.
     pub fn from_parameter_text(text: &str) -> Result<Config> {
-        let mut c = Config::default();
+        let mut c = Config {
+            dipole_update: DipoleUpdate::Exact,
+            ..Config::default()
+        };
         let mut seen: Vec<&str> = Vec::new();
         for (n, line) in text.lines().enumerate() {
             // `#` starts a comment, also after a setting (no value contains one).
@@ -648,6 +716,26 @@ impl Config {
                 self.magnetic_refresh_interval
             )));
         }
+        require_non_negative("dipole_displacement_bound", self.dipole_displacement_bound)?;
+        require_finite("dipole_displacement_bound", self.dipole_displacement_bound)?;
+        // Half the dipole list's skin (0.25 D̄): a reference always lies within the list's
+        // reach; far below it in practice (the default is 5e-4 D̄).
+        if self.dipole_displacement_bound > 0.1 * self.mean_diameter() {
+            return Err(Error::InvalidArgument(format!(
+                "dipole_displacement_bound {} m is more than 0.1 mean diameters ({} m): the \
+                 bound is a small tolerance (default {DEFAULT_DIPOLE_DISPLACEMENT_BOUND} m)",
+                self.dipole_displacement_bound,
+                0.1 * self.mean_diameter()
+            )));
+        }
+        if self.dipole_update == DipoleUpdate::Bounded && self.magnetic_refresh_interval != 1 {
+            return Err(Error::InvalidArgument(format!(
+                "magnetic_refresh_interval = {} holds the magnetic forces for several steps, \
+                 which the bounded dipole update does not combine with: set dipole_update = \
+                 exact for the multiple-time-step mode",
+                self.magnetic_refresh_interval
+            )));
+        }
         Ok(())
     }
 }
@@ -705,6 +793,11 @@ impl Config {
             InsertionMode::Gentle => 1,
         });
         w.u64(self.magnetic_refresh_interval);
+        w.u8(match self.dipole_update {
+            DipoleUpdate::Exact => 0,
+            DipoleUpdate::Bounded => 1,
+        });
+        w.f64(self.dipole_displacement_bound);
     }
 
     /// Restores a configuration saved by [`Config::save`].
@@ -750,7 +843,19 @@ impl Config {
             }
         };
         let magnetic_refresh_interval = r.u64("config")?;
+        let dipole_update = match r.u8("config")? {
+            0 => DipoleUpdate::Exact,
+            1 => DipoleUpdate::Bounded,
+            _ => {
+                return Err(Error::InvalidArgument(
+                    "checkpoint is corrupt: dipole update".into(),
+                ))
+            }
+        };
+        let dipole_displacement_bound = r.f64("config")?;
         let c = Config {
+            dipole_update,
+            dipole_displacement_bound,
             seed,
             magnetic_refresh_interval,
             time_step: f[0],
@@ -928,6 +1033,8 @@ mod tests {
             side_wall_fraction: 0.04 + 1e-3 * third,
             max_speed: 50.0 + third,
             magnetic_refresh_interval: 7,
+            dipole_update: DipoleUpdate::Exact,
+            dipole_displacement_bound: 3e-7 * third,
         };
         let defaults = Config::default().parameters();
         for ((name, value), (_, default)) in c.parameters().iter().zip(&defaults) {

@@ -30,10 +30,10 @@ mod particles;
 pub mod rng;
 pub mod world;
 
-pub use config::{BottomMode, Config, InsertionMode, PaperSet, Removal};
+pub use config::{BottomMode, Config, DipoleUpdate, InsertionMode, PaperSet, Removal};
 pub use error::{Error, Result};
 pub use insertion::InsertionStats;
-pub use kernels::{check_simd_request, instruction_set};
+pub use kernels::{check_simd_request, instruction_set, BoundedStats};
 pub use particles::ParticleId;
 pub use world::{
     Contact, Energies, OutflowEvent, ParticleSpec, ParticleState, World, WALL_BOTTOM, WALL_LEFT,

@@ -400,6 +400,12 @@ pub struct StripLayout {
     /// The groups of sorted position k are `group_start[k]..group_start[k + 1]`
     /// (`n + 1` entries, the last one `groups.len()`).
     group_start: Vec<u32>,
+    /// Both-way layouts only: the groups of sorted position k with partners after it are
+    /// `group_start[k]..forward_end[k]`, those before it `forward_end[k]..group_start[k + 1]`.
+    forward_end: Vec<u32>,
+    /// Whether every grain also has the ranges of its partners before it (its own strip
+    /// before it and the strips below): each pair then appears twice, once from each side.
+    both_ways: bool,
     x_ref: Vec<f64>,
     y_ref: Vec<f64>,
     reach: f64,
@@ -427,6 +433,31 @@ impl StripLayout {
     /// The groups of sorted position k are `groups()[group_start()[k]..group_start()[k + 1]]`.
     pub fn group_start(&self) -> &[u32] {
         &self.group_start
+    }
+
+    /// Both-way layouts: the groups of sorted position k with partners after it end at
+    /// `forward_end()[k]` (see [`StripLayout::update_both_ways`]).
+    pub fn forward_end(&self) -> &[u32] {
+        &self.forward_end
+    }
+
+    /// As [`StripLayout::update`], for a *both-way* layout: every grain's groups cover all its
+    /// partners within reach, after it in the sorted order (`group_start()[k]..forward_end()[k]`,
+    /// as in a one-way layout) and then before it (`forward_end()[k]..group_start()[k + 1]`),
+    /// never the grain itself.
+    pub fn update_both_ways(&mut self, x: &[f64], y: &[f64], reach: f64, skin: f64) -> bool {
+        if !self.both_ways {
+            self.both_ways = true;
+            self.valid = false;
+        }
+        self.update(x, y, reach, skin)
+    }
+
+    /// Whether the next update with this `reach` and `skin` (m) would rebuild.
+    pub fn is_stale(&self, x: &[f64], y: &[f64], reach: f64, skin: f64) -> bool {
+        !(self.valid
+            && self.reach == reach
+            && !moved_by(x, y, &self.x_ref, &self.y_ref, 0.5 * skin))
     }
 
     /// Forces a rebuild at the next [`StripLayout::update`] (grains added or removed).
@@ -467,6 +498,7 @@ impl StripLayout {
         self.groups.clear();
         self.group_start.clear();
         self.group_start.push(0);
+        self.forward_end.clear();
         if n == 0 {
             return;
         }
@@ -539,22 +571,57 @@ impl StripLayout {
                 let hi = a + strip.partition_point(|&v| v <= xk + half_width);
                 self.ranges.push([lo as u32, hi as u32]);
             }
+            if self.both_ways {
+                // The partners before k: its own strip before it, and the strips below.
+                let a = self.strip_start[s] as usize;
+                let lo = a + xs[a..k].partition_point(|&v| v < xk - reach);
+                self.ranges.push([lo as u32, k as u32]);
+                for d in 1..=STRIPS_PER_REACH {
+                    if d > s {
+                        self.ranges.push([0, 0]);
+                        continue;
+                    }
+                    let t = s - d;
+                    let (a, b) = (
+                        self.strip_start[t] as usize,
+                        self.strip_start[t + 1] as usize,
+                    );
+                    // A partner in strip t is at least `gap` below grain k.
+                    let gap = (yk - (ymin + (t + 1) as f64 * height) - 1e-9 * reach).max(0.0);
+                    if gap >= reach {
+                        self.ranges.push([0, 0]);
+                        continue;
+                    }
+                    let half_width = (reach * reach - gap * gap).sqrt();
+                    let strip = &xs[a..b];
+                    let lo = a + strip.partition_point(|&v| v < xk - half_width);
+                    let hi = a + strip.partition_point(|&v| v <= xk + half_width);
+                    self.ranges.push([lo as u32, hi as u32]);
+                }
+            }
         }
+        let per_grain = if self.both_ways { 2 * RANGES } else { RANGES };
         for (k, r) in self.ranges.iter().enumerate() {
             let (lo, hi) = (r[0] as usize, r[1] as usize);
+            if k % per_grain == RANGES {
+                self.forward_end.push(self.groups.len() as u32);
+            }
             for start in (lo..hi).step_by(GROUP_LANES) {
                 self.groups.push(PairGroup {
                     start: start as u32,
                     lanes: (hi - start).min(GROUP_LANES) as u32,
                 });
             }
-            if k % RANGES == RANGES - 1 {
+            if k % per_grain == per_grain - 1 {
                 self.group_start.push(self.groups.len() as u32);
+                if !self.both_ways {
+                    self.forward_end.push(self.groups.len() as u32);
+                }
             }
         }
         // The invariant the kernels' unchecked loads rely on (true by construction: every
         // range lies in k + 1..n or is empty); checked here once per build, not per step.
-        assert!(self.group_start.len() == n + 1);
+        assert!(self.group_start.len() == n + 1 && self.forward_end.len() == n);
         assert!(self.groups.iter().all(|g| {
             g.lanes >= 1 && g.lanes as usize <= GROUP_LANES && (g.start + g.lanes) as usize <= n
         }));
@@ -567,6 +634,7 @@ impl StripLayout {
         w.f64s(&self.y_ref);
         w.f64(self.reach);
         w.bool(self.valid);
+        w.bool(self.both_ways);
         w.u64(self.rebuilds);
     }
 
@@ -574,13 +642,17 @@ impl StripLayout {
     pub(crate) fn load(r: &mut crate::checkpoint::Reader<'_>) -> crate::Result<StripLayout> {
         let (x, y) = (r.f64s("strip layout")?, r.f64s("strip layout")?);
         let (reach, valid) = (r.f64("strip layout")?, r.bool("strip layout")?);
+        let both_ways = r.bool("strip layout")?;
         let rebuilds = r.u64("strip layout")?;
         if x.len() != y.len() || reach.is_nan() || reach < 0.0 {
             return Err(crate::Error::InvalidArgument(
                 "checkpoint is corrupt: inconsistent strip layout".into(),
             ));
         }
-        let mut layout = StripLayout::default();
+        let mut layout = StripLayout {
+            both_ways,
+            ..StripLayout::default()
+        };
         if valid {
             layout.build(&x, &y, reach);
         }

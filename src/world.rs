@@ -15,7 +15,7 @@
 //! Determinism: given the configuration and seed, every operation runs in an order fixed by the
 //! state alone, so trajectories are bit-identical run after run on the same build and machine.
 
-use crate::config::{BottomMode, Config, Removal};
+use crate::config::{BottomMode, Config, DipoleUpdate, Removal};
 use crate::error::{require_finite, require_positive, Error, Result};
 use crate::insertion::{self, InsertionStats, PendingGrain};
 use crate::integrator::leapfrog_step;
@@ -135,6 +135,20 @@ const CONTACT_SKIN_DIAMETERS: f64 = 0.25;
 /// Verlet skin of the dipole list, in mean diameters.
 const DIPOLE_SKIN_DIAMETERS: f64 = 0.25;
 
+/// Verlet skin of the bounded dipole update's pair list (m) for mean diameter `d` (m): wider
+/// than the exact pass's, as a listed pair costs only when one of its grains moves, while a
+/// rebuild costs a grid search. `MAGPILE_BOUNDED_SKIN` (in mean diameters) overrides it for
+/// measurements; the physics does not depend on it (the cached forces carry over).
+fn bounded_skin(d: f64) -> f64 {
+    static SKIN: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    d * *SKIN.get_or_init(|| {
+        std::env::var("MAGPILE_BOUNDED_SKIN")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(0.5)
+    })
+}
+
 /// A simulation.
 #[derive(Clone, Debug)]
 pub struct World {
@@ -166,6 +180,9 @@ pub struct World {
     magnetic_fy: Vec<f64>,
     magnetic_age: u64,
     magnetic_stale: bool,
+    /// Bounded dipole update (`dipole_update = bounded`): reference positions, cached pair
+    /// forces and their running sums.
+    bounded_dipoles: kernels::BoundedDipoles,
     failure: Option<Error>,
 }
 
@@ -218,6 +235,7 @@ impl World {
             magnetic_fy: Vec::new(),
             magnetic_age: 0,
             magnetic_stale: true,
+            bounded_dipoles: kernels::BoundedDipoles::default(),
             failure: None,
         };
         world.set_force_ratio(world.cfg.force_ratio)?;
@@ -256,6 +274,7 @@ impl World {
                 dipole::scaled_moment(dipole::dipole_moment(m, 2.0 * self.p.radius[i]));
         }
         self.magnetic_stale = true;
+        self.bounded_dipoles.invalidate();
         Ok(())
     }
 
@@ -370,6 +389,7 @@ impl World {
         self.contact_list.invalidate();
         self.dipole_layout.invalidate();
         self.magnetic_stale = true;
+        self.bounded_dipoles.invalidate();
     }
 
     /// Advances `steps` steps. On numerical instability the world stops at the offending step,
@@ -668,7 +688,18 @@ impl World {
         }
 
         // Dipoles: skipped entirely at f = 0.
-        if self.cfg.force_ratio > 0.0 {
+        if self.cfg.force_ratio > 0.0 && self.cfg.dipole_update == DipoleUpdate::Bounded {
+            self.bounded_dipoles.add_forces(
+                &p.x,
+                &p.y,
+                &p.moment,
+                d.cutoff,
+                bounded_skin(self.cfg.mean_diameter()),
+                self.cfg.dipole_displacement_bound,
+                &mut p.fx,
+                &mut p.fy,
+            );
+        } else if self.cfg.force_ratio > 0.0 {
             let cut2 = d.cutoff * d.cutoff;
             let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
             let every = self.cfg.magnetic_refresh_interval;
@@ -908,6 +939,67 @@ impl World {
         ]
     }
 
+    /// The magnetic forces (N) the next step would add, per grain in the order of
+    /// [`World::ids`], and those of the paper's exact model at the current positions:
+    /// `[used_x, used_y, exact_x, exact_y]`. In the bounded mode the first pair comes from the
+    /// cache brought to the current positions (as the next step does it, on a copy); in the
+    /// exact mode both pairs are the exact forces (the held forces of the multiple-time-step
+    /// mode are measured by `examples/mts_force_error.rs`). All zero at f = 0. For tests and
+    /// measurements of the bounded mode's error; it costs a full evaluation.
+    #[doc(hidden)]
+    pub fn dipole_force_check(&self) -> [Vec<f64>; 4] {
+        let n = self.p.len();
+        let mut out = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        if self.cfg.force_ratio == 0.0 {
+            return out;
+        }
+        let p = &self.p;
+        let d = &self.d;
+        let skin = DIPOLE_SKIN_DIAMETERS * self.cfg.mean_diameter();
+        let [ux, uy, ex, ey] = &mut out;
+        let mut layout = StripLayout::default();
+        layout.update(&p.x, &p.y, d.cutoff + skin, skin);
+        let mut scratch = kernels::DipoleScratch::default();
+        let cut2 = d.cutoff * d.cutoff;
+        kernels::dipole_forces(&layout, &mut scratch, &p.x, &p.y, &p.moment, cut2, ex, ey);
+        if self.cfg.dipole_update == DipoleUpdate::Bounded {
+            let mut cache = self.bounded_dipoles.clone();
+            cache.add_forces(
+                &p.x,
+                &p.y,
+                &p.moment,
+                d.cutoff,
+                bounded_skin(self.cfg.mean_diameter()),
+                self.cfg.dipole_displacement_bound,
+                ux,
+                uy,
+            );
+        } else {
+            ux.copy_from_slice(ex);
+            uy.copy_from_slice(ey);
+        }
+        out
+    }
+
+    /// The bounded dipole update's running sums (N) and the sums of a full evaluation at the
+    /// same reference positions (N), per grain in the order of [`World::ids`]:
+    /// `[sum_x, sum_y, fresh_x, fresh_y]`; empty in the exact mode or before the first step
+    /// after grains changed. For the test that the sums do not drift.
+    #[doc(hidden)]
+    pub fn dipole_sum_drift(&self) -> [Vec<f64>; 4] {
+        if self.cfg.dipole_update != DipoleUpdate::Bounded {
+            return Default::default();
+        }
+        self.bounded_dipoles.sums_and_recomputed(self.d.cutoff)
+    }
+
+    /// Counters of the bounded dipole update (all zero in the exact mode): steps, references
+    /// moved, pair evaluations and full evaluations so far (diagnostics for the benchmark;
+    /// saved in checkpoints).
+    pub fn dipole_update_stats(&self) -> kernels::BoundedStats {
+        self.bounded_dipoles.stats
+    }
+
     /// Mean diameter D̄ (m) of the configuration.
     pub fn mean_diameter(&self) -> f64 {
         self.cfg.mean_diameter()
@@ -978,6 +1070,7 @@ impl World {
         w.f64s(&self.magnetic_fy);
         w.u64(self.magnetic_age);
         w.bool(self.magnetic_stale);
+        self.bounded_dipoles.save(&mut w);
         Ok(crate::checkpoint::seal(&w.buf))
     }
 
@@ -1053,6 +1146,7 @@ impl World {
         world.magnetic_fy = r.f64s("magnetic forces")?;
         world.magnetic_age = r.u64("magnetic forces")?;
         world.magnetic_stale = r.bool("magnetic forces")?;
+        world.bounded_dipoles = kernels::BoundedDipoles::load(&mut r, world.p.len())?;
         if world.magnetic_fx.len() != world.magnetic_fy.len() {
             return Err(Error::InvalidArgument(
                 "checkpoint is corrupt: magnetic forces".into(),

@@ -41,6 +41,14 @@ fn resumed_runs_are_bit_identical() {
             insertion_interval: 400,
             bottom_length_diameters: 12.0,
             magnetic_refresh_interval: 7,
+            dipole_update: magpile::DipoleUpdate::Exact,
+            ..Config::paper(PaperSet::A, 10.0)
+        },
+        // The exact dipole update (the bounded one, the default, is in the configs above).
+        Config {
+            insertion_interval: 400,
+            bottom_length_diameters: 12.0,
+            dipole_update: magpile::DipoleUpdate::Exact,
             ..Config::paper(PaperSet::A, 10.0)
         },
         Config {

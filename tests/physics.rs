@@ -5,7 +5,7 @@
 //! The Hertz contact of two mean grains at 0.5 m/s lasts ≈ 1.24e-4 s ≈ 25 steps of 5 µs.
 
 use magpile::interactions::hertz;
-use magpile::{BottomMode, Config, Error, ParticleSpec, World};
+use magpile::{BottomMode, Config, DipoleUpdate, Error, ParticleSpec, World};
 
 const D: f64 = 0.8e-3;
 
@@ -357,6 +357,7 @@ fn the_multiple_time_step_mode_holds_the_magnetic_force_for_k_steps() {
         force_ratio: 25.0,
         gravity: 0.0,
         magnetic_refresh_interval: k,
+        dipole_update: DipoleUpdate::Exact,
         ..Config::empty()
     };
     let mut exact = World::new(Config {
@@ -406,6 +407,7 @@ fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps(
         let c = Config {
             force_ratio: f,
             magnetic_refresh_interval: k,
+            dipole_update: DipoleUpdate::Exact,
             ..Config::empty()
         };
         let mut w = World::new(c).unwrap();
@@ -425,6 +427,7 @@ fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps(
         let magnetized = |k| Config {
             force_ratio: f,
             magnetic_refresh_interval: k,
+            dipole_update: DipoleUpdate::Exact,
             ..elastic()
         };
         let exact = head_on(magnetized(1), v);
@@ -443,6 +446,108 @@ fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps(
             held.restitution
         );
     }
+}
+
+/// The bounded dipole update along a flowing pile: a short bottom (12 D̄) fed every 500 steps
+/// for 10⁶ steps, so that avalanches run off its end all along (grains added, frozen and
+/// removed, the layout rebuilt, references moved). Every 20 000 steps: each grain's magnetic
+/// force is within the stated bound of the exact model's at the current positions, and the
+/// running sums equal a full evaluation at the references to rounding (no drift).
+#[test]
+fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
+    let cfg = Config {
+        bottom_length_diameters: 12.0,
+        insertion_interval: 500,
+        insertion_count: 10_000,
+        ..Config::paper(magpile::PaperSet::A, 6.0)
+    };
+    assert_eq!(cfg.dipole_update, DipoleUpdate::Bounded, "the default mode");
+    let bound = cfg.dipole_displacement_bound;
+    let cutoff = cfg.magnetic_cutoff();
+    let m = magpile::interactions::dipole::magnetization_from_force_ratio(
+        cfg.force_ratio,
+        cfg.density,
+        cfg.force_ratio_gravity,
+        cfg.mean_diameter(),
+    );
+    let (rho, g) = (cfg.density, cfg.gravity);
+    let mut w = World::new(cfg).unwrap();
+    let (mut worst_mg, mut worst_ratio, mut worst_drift) = (0.0f64, 0.0f64, 0.0f64);
+    for block in 0..50 {
+        w.step(20_000).unwrap();
+        let [ux, uy, ex, ey] = w.dipole_force_check();
+        let (x, y, r) = (w.x(), w.y(), w.radii());
+        let n = x.len();
+        // The scaled moments q = √(3μ₀/4π)·S of the engine's pair law.
+        let q: Vec<f64> = r
+            .iter()
+            .map(|&r| {
+                let s = magpile::interactions::dipole::dipole_moment(m, 2.0 * r);
+                magpile::interactions::dipole::scaled_moment(s)
+            })
+            .collect();
+        // The bound per grain (see `kernels::bounded`'s test): |∇F|·2δ ≤ 16 δ q₁q₂/(r − 2δ)⁵
+        // for every pair within cutoff + 2δ, and the whole force 2 q₁q₂/(cutoff − 2δ)⁴ for a
+        // pair within 2δ of the cutoff; and Σ|F_ij| for the rounding.
+        let (mut allow, mut abs) = (vec![0.0; n], vec![0.0; n]);
+        for i in 0..n {
+            for j in i + 1..n {
+                let d = (x[j] - x[i]).hypot(y[j] - y[i]);
+                if d >= cutoff + 2.0 * bound {
+                    continue;
+                }
+                let qq = q[i] * q[j];
+                let mut e = 16.0 * bound * qq / (d - 2.0 * bound).powi(5);
+                if (d - cutoff).abs() <= 2.0 * bound {
+                    e += 2.0 * qq / (cutoff - 2.0 * bound).powi(4);
+                }
+                let f = if d < cutoff {
+                    2.0 * qq / d.powi(4)
+                } else {
+                    0.0
+                };
+                for k in [i, j] {
+                    allow[k] += e;
+                    abs[k] += f;
+                }
+            }
+        }
+        for i in 0..n {
+            let err = (ux[i] - ex[i]).hypot(uy[i] - ey[i]);
+            // The bound, plus the rounding of two summation orders (1e-12 of Σ|F_ij|).
+            assert!(
+                err <= allow[i] + 1e-12 * abs[i],
+                "step {}: grain {i}: error {err} N, bound {} N",
+                w.step_count(),
+                allow[i]
+            );
+            let mg = rho * std::f64::consts::PI * (2.0 * r[i]).powi(3) / 6.0 * g;
+            worst_mg = worst_mg.max(err / mg);
+            if allow[i] > 0.0 {
+                worst_ratio = worst_ratio.max(err / allow[i]);
+            }
+        }
+        let [sx, sy, fx, fy] = w.dipole_sum_drift();
+        for i in 0..sx.len() {
+            let d = (sx[i] - fx[i]).abs().max((sy[i] - fy[i]).abs());
+            if abs[i] > 0.0 {
+                worst_drift = worst_drift.max(d / abs[i]);
+            }
+        }
+        // At most 10 000 updates since the last full evaluation, each a few roundings of
+        // 1e-16 of the grain's Σ|F_ij|: 2e-12 even if they all had one sign.
+        assert!(worst_drift <= 2e-12, "block {block}: drift {worst_drift}");
+    }
+    let s = w.dipole_update_stats();
+    println!(
+        "10^6 steps: largest error {worst_mg:.3e} m g, {worst_ratio:.3} of the bound; drift          {worst_drift:.1e} of Σ|F_ij|; {} references moved, {} full evaluations, {} removed",
+        s.moved_references,
+        s.full_evaluations,
+        w.outflow_total()
+    );
+    // What the test is about happened: grains flowed off the end and references moved.
+    assert!(w.outflow_total() > 500, "{} removed", w.outflow_total());
+    assert!(s.moved_references > 100_000);
 }
 
 #[test]
@@ -480,19 +585,26 @@ fn dipole_force_is_minus_the_gradient_of_the_energy() {
 
 #[test]
 fn momentum_is_conserved_with_walls_off() {
-    momentum_is_conserved(1);
+    momentum_is_conserved(1, DipoleUpdate::Exact);
+}
+
+#[test]
+fn momentum_is_conserved_with_walls_off_in_the_bounded_dipole_mode() {
+    // Every change of a cached pair force goes into both grains' sums with opposite signs.
+    momentum_is_conserved(1, DipoleUpdate::Bounded);
 }
 
 #[test]
 fn momentum_is_conserved_with_walls_off_in_the_multiple_time_step_mode() {
     // Held magnetic forces are still pairwise opposite: the same bound holds.
-    momentum_is_conserved(10);
+    momentum_is_conserved(10, DipoleUpdate::Exact);
 }
 
-fn momentum_is_conserved(magnetic_refresh_interval: u64) {
+fn momentum_is_conserved(magnetic_refresh_interval: u64, dipole_update: DipoleUpdate) {
     let c = Config {
         force_ratio: 6.0,
         magnetic_refresh_interval,
+        dipole_update,
         ..Config::empty()
     };
     let mut w = World::new(c).unwrap();

@@ -1405,6 +1405,15 @@ impl Summary {
                 "magnetic_refresh_interval".into(),
                 Json::Int(world.config().magnetic_refresh_interval),
             ),
+            // How the dipole forces followed the grains, and the bound (m) of the bounded mode.
+            (
+                "dipole_update".into(),
+                Json::Str(world.config().dipole_update.name().into()),
+            ),
+            (
+                "dipole_displacement_bound_m".into(),
+                Json::Num(world.config().dipole_displacement_bound),
+            ),
             // The removal rule as config.txt writes it (below_bottom, beyond_cutoff, false):
             // the model choice that most changes the avalanches above f ≈ 4.
             (

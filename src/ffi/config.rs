@@ -1,7 +1,7 @@
 //! `magpile_config`: the C mirror of [`crate::Config`], filled by a defaults function.
 
 use super::status::*;
-use crate::{BottomMode, Config, InsertionMode, PaperSet, Removal};
+use crate::{BottomMode, Config, DipoleUpdate, InsertionMode, PaperSet, Removal};
 
 /// Insertion mode `fired`: the grain reaches the pile with `impact_speed` (paper sets a, c).
 pub const MAGPILE_INSERTION_FIRED: i32 = 0;
@@ -23,6 +23,11 @@ pub const MAGPILE_REMOVAL_BEYOND_CUTOFF: i32 = 1;
 /// bottom's level (y < 0): a grain passing x = L above the corner stays until it has fallen off
 /// the end. Why this is the default: `magpile::Removal` (Rust docs) and `runs/README.md`.
 pub const MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM: i32 = 2;
+/// Dipole update `exact`: every pair within the cutoff at the current positions, every step.
+pub const MAGPILE_DIPOLE_UPDATE_EXACT: i32 = 0;
+/// Dipole update `bounded` (the default): every pair force evaluated at positions within
+/// `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther.
+pub const MAGPILE_DIPOLE_UPDATE_BOUNDED: i32 = 1;
 /// The paper's set (a): fired insertion, no side walls.
 pub const MAGPILE_SET_A: i32 = 0;
 /// The paper's set (b): gentle insertion, no side walls.
@@ -115,6 +120,15 @@ pub struct magpile_config {
     /// Steps between evaluations of the magnetic forces (≥ 1): 1 (default) is the paper's
     /// model, k > 1 reuses them for k − 1 steps (multiple-time-step mode).
     pub magnetic_refresh_interval: u64,
+    /// Bounded dipole update: largest distance (m) of the positions at which a pair force is
+    /// evaluated from the grains' current ones (≥ 0, at most 0.1 mean diameters; default
+    /// 4e-7, i.e. 5e-4 mean diameters). Ignored in the exact mode.
+    pub dipole_displacement_bound: f64,
+    /// `MAGPILE_DIPOLE_UPDATE_BOUNDED` (the default) or `MAGPILE_DIPOLE_UPDATE_EXACT`; the
+    /// bounded mode needs `magnetic_refresh_interval` = 1.
+    pub dipole_update: i32,
+    /// Must be 0 (keeps the struct free of padding; room for a later field).
+    pub reserved0: i32,
 }
 
 fn flag(name: &str, v: i32) -> Result<bool, FfiError> {
@@ -175,6 +189,12 @@ impl magpile_config {
                 InsertionMode::Gentle => MAGPILE_INSERTION_GENTLE,
             },
             magnetic_refresh_interval: c.magnetic_refresh_interval,
+            dipole_displacement_bound: c.dipole_displacement_bound,
+            dipole_update: match c.dipole_update {
+                DipoleUpdate::Exact => MAGPILE_DIPOLE_UPDATE_EXACT,
+                DipoleUpdate::Bounded => MAGPILE_DIPOLE_UPDATE_BOUNDED,
+            },
+            reserved0: 0,
         }
     }
 
@@ -185,6 +205,12 @@ impl magpile_config {
                 "magpile_config.struct_size is {}, this library expects {expected}: fill the \
                  struct with magpile_config_default() and compile against the matching magpile.h",
                 self.struct_size
+            )));
+        }
+        if self.reserved0 != 0 {
+            return Err(FfiError::Invalid(format!(
+                "magpile_config.reserved0 must be 0, got {}",
+                self.reserved0
             )));
         }
         if self.diameter_draws < 1 {
@@ -258,6 +284,16 @@ impl magpile_config {
             side_wall_fraction: self.side_wall_fraction,
             max_speed: self.max_speed,
             magnetic_refresh_interval: self.magnetic_refresh_interval,
+            dipole_update: match self.dipole_update {
+                MAGPILE_DIPOLE_UPDATE_EXACT => DipoleUpdate::Exact,
+                MAGPILE_DIPOLE_UPDATE_BOUNDED => DipoleUpdate::Bounded,
+                v => {
+                    return Err(FfiError::Invalid(format!(
+                        "dipole_update must be MAGPILE_DIPOLE_UPDATE_EXACT/BOUNDED (0/1), got {v}"
+                    )))
+                }
+            },
+            dipole_displacement_bound: self.dipole_displacement_bound,
         };
         c.validate()?;
         Ok(c)

@@ -13,6 +13,10 @@
 use crate::interactions::dipole;
 use crate::neighbors::{StripLayout, GROUP_LANES};
 
+mod bounded;
+pub(crate) use bounded::BoundedDipoles;
+pub use bounded::BoundedStats;
+
 /// Vector width of the kernel's loops, and number of partial sums of a grain's own force.
 const LANES: usize = GROUP_LANES;
 // `tree` is written out for 8 lanes.
@@ -204,7 +208,7 @@ fn tree(mut s: [f64; LANES]) -> f64 {
 }
 
 /// The instruction set chosen for this machine.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Simd {
     Scalar,
     #[cfg(target_arch = "x86_64")]
@@ -295,6 +299,30 @@ impl Simd {
             #[cfg(target_arch = "x86_64")]
             Simd::Avx512 => unsafe { x86::dipole_pass_avx512(layout, s, cut2) },
         }
+    }
+}
+
+/// [`bounded::full_pass`] on this machine: the same code, compiled with the FMA instruction
+/// where the CPU has it (the portable build calls the C library's `fma`: the same bits).
+fn bounded_full_pass(simd: Option<Simd>, v: bounded::Pass<'_>) {
+    match simd.unwrap_or_else(Simd::detect) {
+        Simd::Scalar => bounded::full_pass(v),
+        // SAFETY: every vector path was chosen only on a CPU with FMA (`Simd::widest`).
+        #[cfg(target_arch = "x86_64")]
+        _ => unsafe { x86::bounded_full_pass_fma(v) },
+    }
+}
+
+/// [`bounded::update_pass`] on this machine (the same bits on every path).
+fn bounded_update_pass(simd: Option<Simd>, v: bounded::Pass<'_>) -> u64 {
+    match simd.unwrap_or_else(Simd::detect) {
+        Simd::Scalar => bounded::update_pass(v),
+        // SAFETY: AVX2 and FMA were detected (`Simd::widest`).
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx2 => unsafe { x86::bounded_update_pass_fma(v) },
+        // SAFETY: AVX-512F and FMA were detected (`Simd::widest`).
+        #[cfg(target_arch = "x86_64")]
+        Simd::Avx512 => unsafe { x86::bounded_update_pass_avx512(v) },
     }
 }
 

@@ -10,7 +10,102 @@
 
 use std::arch::x86_64::*;
 
-use super::{DipoleScratch, StripLayout, LANES};
+use super::{bounded, DipoleScratch, StripLayout, LANES};
+
+/// [`bounded::full_pass`] compiled with the FMA instruction (the same operations and bits).
+///
+/// # Safety
+/// The CPU must have FMA.
+#[target_feature(enable = "fma")]
+pub(super) unsafe fn bounded_full_pass_fma(v: bounded::Pass<'_>) {
+    bounded::full_pass(v)
+}
+
+/// [`bounded::update_pass`] compiled with the FMA instruction (the same operations and bits).
+///
+/// # Safety
+/// The CPU must have FMA.
+#[target_feature(enable = "fma")]
+pub(super) unsafe fn bounded_update_pass_fma(v: bounded::Pass<'_>) -> u64 {
+    bounded::update_pass(v)
+}
+
+/// [`bounded::update_pass`] with AVX-512F: one group of 8 partners per 512-bit register, read
+/// and written as whole vectors (a group's partners are consecutive sorted positions), the
+/// forces at the old and the new reference side by side. Every lane does the portable pass's
+/// operations in its order (dead lanes add +0, as there), so the bits are the same.
+///
+/// # Safety
+/// The CPU must have AVX-512F and FMA.
+#[target_feature(enable = "avx512f,fma")]
+pub(super) unsafe fn bounded_update_pass_avx512(v: bounded::Pass<'_>) -> u64 {
+    v.checked_len();
+    let (starts, groups) = (v.layout.group_start(), v.layout.groups());
+    let (xr, yr, q) = (v.xr.as_mut_ptr(), v.yr.as_mut_ptr(), v.q.as_ptr());
+    let (sfx, sfy) = (v.sum_fx.as_mut_ptr(), v.sum_fy.as_mut_ptr());
+    let (one, half_c, three_eighths, minus_five, two) = (
+        _mm512_set1_pd(1.0),
+        _mm512_set1_pd(0.5),
+        _mm512_set1_pd(0.375),
+        _mm512_set1_pd(-5.0),
+        _mm512_set1_pd(2.0),
+    );
+    let ones_f32 = _mm256_set1_ps(1.0);
+    let cut2 = _mm512_set1_pd(v.cut2);
+    // The force on the partners (lanes) of one group from a grain at (x, y) with moment qk:
+    // `pair_force` lane by lane.
+    let force = |xj: __m512d, yj: __m512d, qq: __m512d, x: __m512d, y: __m512d, used| {
+        let dx = _mm512_sub_pd(xj, x);
+        let dy = _mm512_sub_pd(yj, y);
+        let dy2 = _mm512_mul_pd(dy, dy);
+        let r2 = _mm512_fmadd_pd(dx, dx, dy2);
+        let keep = _mm512_mask_cmp_pd_mask::<_CMP_LT_OQ>(used, r2, cut2);
+        let guess = _mm256_div_ps(ones_f32, _mm256_sqrt_ps(_mm512_cvtpd_ps(r2)));
+        let y0 = _mm512_cvtps_pd(guess);
+        let e = _mm512_fnmadd_pd(_mm512_mul_pd(r2, y0), y0, one);
+        let p = _mm512_fmadd_pd(e, _mm512_fmadd_pd(e, three_eighths, half_c), one);
+        let inv_r = _mm512_mul_pd(y0, p);
+        let inv_r2 = _mm512_mul_pd(inv_r, inv_r);
+        let pre = _mm512_mul_pd(_mm512_mul_pd(_mm512_mul_pd(qq, inv_r2), inv_r2), inv_r);
+        let radial = _mm512_fmadd_pd(minus_five, _mm512_mul_pd(dy2, inv_r2), one);
+        let a = _mm512_mul_pd(pre, radial);
+        let c = _mm512_fmadd_pd(two, pre, a);
+        (
+            _mm512_maskz_mul_pd(keep, a, dx),
+            _mm512_maskz_mul_pd(keep, c, dy),
+        )
+    };
+    let mut visited = 0u64;
+    for &(k, xn, yn) in v.moved {
+        let k = k as usize;
+        let (xo, yo) = (_mm512_set1_pd(*xr.add(k)), _mm512_set1_pd(*yr.add(k)));
+        let (xn_v, yn_v) = (_mm512_set1_pd(xn), _mm512_set1_pd(yn));
+        let qk = _mm512_set1_pd(*q.add(k));
+        let (mut ax, mut ay) = (_mm512_setzero_pd(), _mm512_setzero_pd());
+        for g in &groups[starts[k] as usize..starts[k + 1] as usize] {
+            let c = g.start as usize;
+            visited += g.lanes as u64;
+            let used: __mmask8 = ((1u32 << g.lanes) - 1) as __mmask8;
+            let (xj, yj) = (_mm512_loadu_pd(xr.add(c)), _mm512_loadu_pd(yr.add(c)));
+            let qq = _mm512_mul_pd(qk, _mm512_loadu_pd(q.add(c)));
+            let (nx, ny) = force(xj, yj, qq, xn_v, yn_v, used);
+            let (ox, oy) = force(xj, yj, qq, xo, yo, used);
+            let (dx, dy) = (_mm512_sub_pd(nx, ox), _mm512_sub_pd(ny, oy));
+            _mm512_storeu_pd(sfx.add(c), _mm512_add_pd(_mm512_loadu_pd(sfx.add(c)), dx));
+            _mm512_storeu_pd(sfy.add(c), _mm512_add_pd(_mm512_loadu_pd(sfy.add(c)), dy));
+            ax = _mm512_add_pd(ax, dx);
+            ay = _mm512_add_pd(ay, dy);
+        }
+        let (mut sx, mut sy) = ([0.0f64; LANES], [0.0f64; LANES]);
+        _mm512_storeu_pd(sx.as_mut_ptr(), ax);
+        _mm512_storeu_pd(sy.as_mut_ptr(), ay);
+        *sfx.add(k) -= super::tree(sx);
+        *sfy.add(k) -= super::tree(sy);
+        *xr.add(k) = xn;
+        *yr.add(k) = yn;
+    }
+    visited
+}
 
 /// The number of grains n of one pass, after checking that the scratch holds x, y, q, fx,
 /// fy of length n + LANES and the own sums of length n, and the layout a group range per
