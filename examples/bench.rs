@@ -7,24 +7,34 @@
 //! cargo run --release --example bench -- --regenerate   # rebuild benches/data/ (minutes)
 //! ```
 //!
-//! Each pile is loaded from `benches/data/pile_f<f>.txt` into a world with
+//! Each pile `benches/data/pile_f<f>.txt` is loaded into a world with
 //! `Config::paper(PaperSet::A, f)` (insertion every 3000 steps and removal on the right, as in
-//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff` (`common/bench_piles.rs`); dipoles computed every step, or every k steps with `--refresh k`, the
-//! multiple-time-step mode) and run for `--steps` steps. Reported per pile: ns
-//! per particle-step (wall time of `World::step` over Σ grains × steps, best repeat; also the
-//! thread's CPU time, which on a shared machine leaves out the waits for a core), dipole
-//! pairs within the cutoff (mean of samples taken every 1000 steps, outside the timing) and
-//! pairs per second, and the process's peak resident memory (VmHWM, cumulative over the piles
-//! run so far). See `benches/README.md` for recorded results.
-#[path = "common/bench_piles.rs"]
-mod bench_piles;
+//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff`;
+//! dipoles computed every step, or every k steps with `--refresh k`, the multiple-time-step
+//! mode) and run for `--steps` steps. Reported per pile: ns per particle-step (wall time of
+//! `World::step` over Σ grains × steps, best repeat; also the thread's CPU time, which on a
+//! shared machine leaves out the waits for a core), dipole pairs within the cutoff (mean of
+//! samples taken every 1000 steps, outside the timing) and pairs per second, and the process's
+//! peak resident memory (VmHWM, cumulative over the piles run so far). See `benches/README.md`
+//! for recorded results.
+//!
+//! The loading, the timing and the readings are `src/cli/bench.rs`, the same code as
+//! `magpile bench` (one pile per run, text or `--json`).
+#[path = "../src/cli/bench.rs"]
+#[allow(dead_code)]
+mod bench;
 
-use bench_piles::{data_path, load, pile_config as bench_config};
-use magpile::{Config, ParticleState, World};
+use bench::{committed_pile, committed_pile_name, pile_config as bench_config, FORCE_RATIOS};
+use magpile::{Config, World};
 use std::fmt::Write as _;
+use std::path::PathBuf;
+use std::process::exit;
 use std::time::Instant;
 
-const FORCE_RATIOS: [f64; 3] = [0.0, 6.0, 25.0];
+/// `benches/data/pile_f<f>.txt` in the source tree, where `--regenerate` writes.
+fn data_path(f: f64) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(committed_pile_name(f))
+}
 
 /// Grows a pile at force ratio `f` until it is steady, and writes it.
 ///
@@ -93,118 +103,62 @@ fn regenerate(f: f64, fast: u64, slow: u64) {
     eprintln!("wrote {}", path.display());
 }
 
-/// Pairs of grains closer than the magnetic cutoff (brute force, outside the timing).
-fn dipole_pairs(w: &World) -> u64 {
-    let cut = w.config().magnetic_cutoff();
-    let (x, y) = (w.x(), w.y());
-    let mut pairs = 0;
-    for i in 0..x.len() {
-        for j in i + 1..x.len() {
-            let (dx, dy) = (x[j] - x[i], y[j] - y[i]);
-            pairs += (dx * dx + dy * dy < cut * cut) as u64;
-        }
-    }
-    pairs
-}
-
-/// CPU time (s) this thread has run, from /proc/thread-self/schedstat (Linux; 0 elsewhere).
-/// On a shared machine it excludes the time the thread waited for a core.
-fn thread_cpu_seconds() -> f64 {
-    std::fs::read_to_string("/proc/thread-self/schedstat")
-        .ok()
-        .and_then(|s| s.split_whitespace().next()?.parse::<f64>().ok())
-        .map_or(0.0, |ns| ns * 1e-9)
-}
-
-fn peak_memory_kib() -> u64 {
-    std::fs::read_to_string("/proc/self/status")
-        .ok()
-        .and_then(|s| {
-            s.lines()
-                .find(|l| l.starts_with("VmHWM:"))
-                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
-        })
-        .unwrap_or(0)
-}
-
-struct Run {
-    grains: usize,
-    ns_per_particle_step: f64,
-    cpu_ns_per_particle_step: f64,
-    pairs: f64,
-    pairs_per_second: f64,
-}
-
-fn run(f: f64, refresh: u64, grains: &[ParticleState], steps: u64) -> Run {
-    let cfg = Config {
-        magnetic_refresh_interval: refresh,
-        ..bench_config(f)
-    };
-    let mut w = World::from_snapshot(cfg, grains).unwrap();
-    let chunk = 1000;
-    let (mut seconds, mut cpu_seconds) = (0.0, 0.0);
-    let (mut particle_steps, mut pair_steps) = (0u64, 0u64);
-    let mut samples = (0u64, 0u64);
-    let mut done = 0;
-    while done < steps {
-        let pairs = if f > 0.0 { dipole_pairs(&w) } else { 0 };
-        samples = (samples.0 + pairs, samples.1 + 1);
-        let n = chunk.min(steps - done);
-        let (t, cpu) = (Instant::now(), thread_cpu_seconds());
-        for _ in 0..n {
-            particle_steps += w.particle_count() as u64;
-            w.step(1).unwrap();
-        }
-        seconds += t.elapsed().as_secs_f64();
-        cpu_seconds += thread_cpu_seconds() - cpu;
-        pair_steps += pairs * n;
-        done += n;
-    }
-    if std::env::var_os("MAGPILE_BENCH_LISTS").is_some() {
-        let [rc, rd, lc, ld] = w.pair_list_stats();
-        eprintln!(
-            "f = {f}: {steps} steps, contact list rebuilt {rc} times ({lc} pairs), dipole list \
-             {rd} times ({ld} pairs)"
-        );
-    }
-    Run {
-        grains: grains.len(),
-        ns_per_particle_step: seconds * 1e9 / particle_steps as f64,
-        cpu_ns_per_particle_step: cpu_seconds * 1e9 / particle_steps as f64,
-        pairs: samples.0 as f64 / samples.1 as f64,
-        pairs_per_second: pair_steps as f64 / seconds,
-    }
+/// Stops with a message and exit status 2.
+fn fail(m: &str) -> ! {
+    eprintln!("bench: {m}");
+    exit(2)
 }
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let value = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .map(|i| args[i + 1].parse::<f64>().unwrap())
+        let i = args.iter().position(|a| a == name)?;
+        let v = args
+            .get(i + 1)
+            .unwrap_or_else(|| fail(&format!("{name} needs a value")));
+        Some(v.as_str())
     };
-    let steps = value("--steps").unwrap_or(20_000.0) as u64;
-    let repeats = value("--repeats").unwrap_or(3.0) as usize;
+    let number = |name: &str, default: f64| match value(name) {
+        Some(v) => v
+            .parse::<f64>()
+            .unwrap_or_else(|_| fail(&format!("{name}: `{v}` is not a number"))),
+        None => default,
+    };
+    let steps = number("--steps", 20_000.0) as u64;
+    let repeats = number("--repeats", 3.0) as usize;
+    if steps == 0 || repeats == 0 {
+        fail("--steps and --repeats must be at least 1");
+    }
     let ratios: Vec<f64> = match value("--only") {
-        Some(f) => vec![f],
+        Some(_) => vec![number("--only", 0.0)],
         None => FORCE_RATIOS.to_vec(),
     };
     if args.iter().any(|a| a == "--regenerate") {
-        let fast = value("--fill").unwrap_or(1000.0) as u64;
-        let slow = value("--settle").unwrap_or(100.0) as u64;
+        let fast = number("--fill", 1000.0) as u64;
+        let slow = number("--settle", 100.0) as u64;
         for &f in &ratios {
             regenerate(f, fast, slow);
         }
         return;
     }
-    let refresh: Vec<u64> = match args.iter().position(|a| a == "--refresh") {
-        Some(i) => args[i + 1].split(',').map(|k| k.parse().unwrap()).collect(),
+    let refresh: Vec<u64> = match value("--refresh") {
+        Some(v) => v
+            .split(',')
+            .map(|k| {
+                k.trim()
+                    .parse()
+                    .unwrap_or_else(|_| fail(&format!("--refresh: `{k}` is not a count")))
+            })
+            .collect(),
         None => vec![1],
     };
     if let Err(m) = magpile::check_simd_request() {
-        eprintln!("bench: {m}");
-        std::process::exit(2);
+        fail(&m);
     }
+    let piles: Vec<_> = ratios
+        .iter()
+        .map(|&f| (f, committed_pile(f).unwrap_or_else(|e| fail(&e))))
+        .collect();
     println!(
         "{steps} steps per pile, best of {repeats}, dipole pass on {}\n",
         magpile::instruction_set()
@@ -213,24 +167,33 @@ fn main() {
         "| f | k | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
-    for &f in &ratios {
-        let grains = load(f);
+    for (f, grains) in &piles {
+        let f = *f;
         for &k in &refresh {
             if f == 0.0 && k > 1 {
                 continue;
             }
-            let best = (0..repeats)
-                .map(|_| run(f, k, &grains, steps))
-                .min_by(|a, b| a.ns_per_particle_step.total_cmp(&b.ns_per_particle_step))
-                .unwrap();
+            let cfg = Config {
+                magnetic_refresh_interval: k,
+                ..bench_config(f)
+            };
+            let best = bench::best_of(&cfg, grains, steps, repeats)
+                .unwrap_or_else(|e| fail(&format!("f = {f}, k = {k}: {e}")));
+            if std::env::var_os("MAGPILE_BENCH_LISTS").is_some() {
+                let [rc, rd, lc, ld] = best.lists;
+                eprintln!(
+                    "f = {f}: {steps} steps, contact list rebuilt {rc} times ({lc} pairs), \
+                     dipole list {rd} times ({ld} pairs)"
+                );
+            }
             println!(
                 "| {f} | {k} | {} | {:.1} | {:.1} | {:.0} | {:.3e} | {:.1} MiB |",
                 best.grains,
-                best.ns_per_particle_step,
-                best.cpu_ns_per_particle_step,
-                best.pairs,
-                best.pairs_per_second,
-                peak_memory_kib() as f64 / 1024.0
+                best.ns_per_particle_step(),
+                best.cpu_ns_per_particle_step(),
+                best.dipole_pairs(),
+                best.dipole_pairs_per_second(),
+                bench::peak_rss_mib().unwrap_or(0.0)
             );
         }
     }

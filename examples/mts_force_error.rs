@@ -36,8 +36,9 @@
 //! at one f (k = 10 at f = 6, `docs/multiple_time_step.md`) can be translated to another f as
 //! "the k that makes no larger force error". That is a criterion, not a proof: the pile
 //! statistics are the test. Results: `docs/multiple_time_step.md`.
-#[path = "common/bench_piles.rs"]
-mod bench_piles;
+#[path = "../src/cli/bench.rs"]
+#[allow(dead_code)]
+mod bench;
 
 use magpile::interactions::dipole;
 use magpile::World;
@@ -133,7 +134,7 @@ fn main() {
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &f in &ratios {
-        let cfg = bench_piles::pile_config(f);
+        let cfg = bench::pile_config(f);
         let magnetization = dipole::magnetization_from_force_ratio(
             cfg.force_ratio,
             cfg.density,
@@ -144,7 +145,11 @@ fn main() {
         let (bottom, dt) = (cfg.bottom_length(), cfg.time_step);
         // Energy unit: lifting a grain of the mean diameter by one mean diameter (J).
         let lift = cfg.mass_of(cfg.mean_diameter()) * g * cfg.mean_diameter();
-        let mut w = World::from_snapshot(cfg.clone(), &bench_piles::load(f)).unwrap();
+        let mut w = World::from_snapshot(
+            cfg.clone(),
+            &bench::committed_pile(f).unwrap_or_else(|e| panic!("{e}")),
+        )
+        .unwrap();
         let mut held: Vec<Held> = ks
             .iter()
             .map(|&k| Held {

@@ -895,8 +895,9 @@ def cost_yade(exe, work):
 
 
 def cost_magpile():
-    """magpile's own speed benchmark on the same piles (examples/bench.rs): its markdown table,
-    read by column name. It includes the paper's insertion (every 3000 steps) and removal."""
+    """magpile's own speed benchmark on the same piles (examples/bench.rs, whose loading and
+    timing are src/cli/bench.rs, the code of `magpile bench`): its markdown table, read by
+    column name. It includes the paper's insertion (every 3000 steps) and removal."""
     subprocess.run(["cargo", "build", "--release", "--example", "bench"], cwd=ROOT, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     args = ["--steps", str(COST_STEPS), "--repeats", "1", "--refresh", f"1,{COST_RESPA}"]
