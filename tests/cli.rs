@@ -1,5 +1,6 @@
 //! The `magpile` command-line program: `surface` on external snapshots (JSON, exit 2 on
-//! malformed input naming the line) and `run` writing its summary and data files.
+//! malformed input naming the line), `run` writing its summary and data files, and `bench`
+//! (one JSON object; bad input exits 2).
 
 use std::process::Command;
 
@@ -714,7 +715,9 @@ fn flow_reads_a_runs_avalanches_and_its_outlet_corner() {
 
 #[test]
 fn every_command_answers_help() {
-    for command in ["run", "sweep", "report", "surface", "status", "flow"] {
+    for command in [
+        "run", "sweep", "report", "surface", "status", "flow", "bench",
+    ] {
         for flag in ["--help", "-h"] {
             let out = magpile().args([command, flag]).output().unwrap();
             assert_ok(&out);
@@ -1005,4 +1008,228 @@ fn a_run_directory_is_locked_and_sweeps_keep_their_order() {
     );
     assert!(log.contains("f2_seta_seed1: skipped:"), "{log}");
     assert!(!busy.join("summary.json").exists());
+}
+
+/// A JSON value of a flat object (what `magpile bench --json` prints).
+#[derive(Debug, PartialEq)]
+enum Flat {
+    Num(f64),
+    Str(String),
+    Bool(bool),
+    Null,
+}
+
+/// Parses `text` as exactly one flat JSON object (values: numbers, strings, booleans, null),
+/// panicking with the text on anything else.
+fn flat_json_object(text: &str) -> std::collections::BTreeMap<String, Flat> {
+    fn string(s: &mut std::iter::Peekable<std::str::Chars>) -> Option<String> {
+        if s.next()? != '"' {
+            return None;
+        }
+        let mut out = String::new();
+        loop {
+            match s.next()? {
+                '"' => return Some(out),
+                '\\' => match s.next()? {
+                    'n' => out.push('\n'),
+                    'u' => {
+                        let hex: String = (0..4).filter_map(|_| s.next()).collect();
+                        out.push(char::from_u32(u32::from_str_radix(&hex, 16).ok()?)?);
+                    }
+                    c => out.push(c),
+                },
+                c => out.push(c),
+            }
+        }
+    }
+    fn skip(s: &mut std::iter::Peekable<std::str::Chars>) {
+        while s.peek().is_some_and(|c| c.is_whitespace()) {
+            s.next();
+        }
+    }
+    let parse = || -> Option<std::collections::BTreeMap<String, Flat>> {
+        let mut s = text.chars().peekable();
+        let mut map = std::collections::BTreeMap::new();
+        skip(&mut s);
+        if s.next()? != '{' {
+            return None;
+        }
+        loop {
+            skip(&mut s);
+            let key = string(&mut s)?;
+            skip(&mut s);
+            if s.next()? != ':' {
+                return None;
+            }
+            skip(&mut s);
+            let value = if *s.peek()? == '"' {
+                Flat::Str(string(&mut s)?)
+            } else {
+                let mut word = String::new();
+                while s
+                    .peek()
+                    .is_some_and(|c| !matches!(c, ',' | '}') && !c.is_whitespace())
+                {
+                    word.push(s.next()?);
+                }
+                match word.as_str() {
+                    "null" => Flat::Null,
+                    "true" => Flat::Bool(true),
+                    "false" => Flat::Bool(false),
+                    w => Flat::Num(w.parse().ok()?),
+                }
+            };
+            if map.insert(key, value).is_some() {
+                return None;
+            }
+            skip(&mut s);
+            match s.next()? {
+                ',' => continue,
+                '}' => break,
+                _ => return None,
+            }
+        }
+        skip(&mut s);
+        s.next().is_none().then_some(map)
+    };
+    parse().unwrap_or_else(|| panic!("not one flat JSON object:\n{text}"))
+}
+
+#[test]
+fn bench_prints_one_json_object() {
+    let out = magpile()
+        .args([
+            "bench",
+            "--f",
+            "6",
+            "--steps",
+            "200",
+            "--repeats",
+            "1",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let text = String::from_utf8(out.stdout).unwrap();
+    let json = flat_json_object(&text);
+    let num = |key: &str| match json.get(key) {
+        Some(Flat::Num(v)) => *v,
+        v => panic!("{key}: {v:?} in\n{text}"),
+    };
+    let string = |key: &str| match json.get(key) {
+        Some(Flat::Str(s)) => s.clone(),
+        v => panic!("{key}: {v:?} in\n{text}"),
+    };
+    assert_eq!(num("f"), 6.0);
+    assert_eq!(num("steps"), 200.0);
+    assert_eq!(num("repeats"), 1.0);
+    assert_eq!(num("refresh"), 1.0);
+    // The committed f = 6 pile (benches/README.md).
+    assert_eq!(num("grains"), 992.0);
+    let (wall, cpu) = (num("ns_per_particle_step"), num("ns_per_particle_step_cpu"));
+    assert!(wall > 0.0 && wall.is_finite(), "{text}");
+    assert!(cpu >= 0.0 && cpu.is_finite(), "{text}");
+    // ≈ 52 pairs per grain within the 6.25 D̄ cutoff in that pile.
+    let pairs = num("dipole_pairs_per_grain");
+    assert!((30.0..80.0).contains(&pairs), "{text}");
+    // The engine's default dipole update, whether or not it has the parameter.
+    assert_eq!(string("dipole_update"), "exact");
+    assert!(matches!(
+        json.get("dipole_displacement_bound"),
+        Some(Flat::Num(_) | Flat::Null)
+    ));
+    assert!(!string("instruction_set").is_empty());
+    assert!(!string("cpu_model").is_empty());
+    assert_eq!(string("magpile_version"), env!("CARGO_PKG_VERSION"));
+    if cfg!(target_os = "linux") {
+        assert!(num("peak_rss_mib") > 0.0, "{text}");
+    }
+
+    // The settings reach the configuration; the text form names them.
+    let out = magpile()
+        .args(["bench", "--f", "25", "--steps", "100", "--repeats", "1"])
+        .args(["--refresh", "10", "--param", "magnetic_cutoff_diameters=4"])
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("pile_f25.txt (1100 grains)"), "{text}");
+    assert!(text.contains("every 10 steps"), "{text}");
+    assert!(text.contains("ns / particle-step"), "{text}");
+    assert!(text.contains("within 4 D̄"), "{text}");
+
+    // Any pile file, at any f.
+    let dir = tmp("bench");
+    let pile = dir.join("pile.txt");
+    std::fs::write(
+        &pile,
+        "# two grains\n1e-3 4e-4 0 0 0 8e-4 1\n2e-3 4e-4 0 0 0 8e-4 0\n",
+    )
+    .unwrap();
+    let out = magpile()
+        .args([
+            "bench",
+            "--f",
+            "3",
+            "--steps",
+            "10",
+            "--repeats",
+            "1",
+            "--json",
+        ])
+        .arg("--pile")
+        .arg(&pile)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let json = flat_json_object(&String::from_utf8(out.stdout).unwrap());
+    assert_eq!(json["grains"], Flat::Num(2.0));
+    assert_eq!(json["f"], Flat::Num(3.0));
+}
+
+#[test]
+fn bad_bench_input_exits_2() {
+    let dir = tmp("bench-bad");
+    let short = dir.join("short.txt");
+    std::fs::write(&short, "# header\n1e-3 4e-4 0 0 0 8e-4 1\n1e-3 4e-4 0\n").unwrap();
+    let word = dir.join("word.txt");
+    std::fs::write(&word, "1e-3 4e-4 0 0 zero 8e-4 1\n").unwrap();
+    let missing = dir.join("missing.txt");
+    let path = |p: &std::path::Path| p.to_str().unwrap().to_string();
+    let cases: Vec<(Vec<String>, &str)> = vec![
+        (vec!["--pile".into(), path(&missing)], "missing.txt"),
+        (vec!["--pile".into(), path(&short)], "line 3"),
+        (vec!["--pile".into(), path(&word)], "`zero`"),
+        (vec!["--steps".into(), "many".into()], "--steps"),
+        (vec!["--steps".into(), "0".into()], "--steps"),
+        (vec!["--repeats".into(), "0".into()], "--repeats"),
+        (vec!["--steps".into()], "--steps"),
+        (vec!["--frobnicate".into()], "--frobnicate"),
+        (vec!["--f".into(), "3".into()], "--pile"),
+        (vec!["--f".into(), "-1".into()], "--f"),
+        (vec!["--param".into(), "nonsense=1".into()], "nonsense"),
+        (vec!["--param".into(), "time_step".into()], "NAME=VALUE"),
+        (
+            vec!["--refresh".into(), "0".into()],
+            "magnetic_refresh_interval",
+        ),
+        (vec!["--bound".into(), "far".into()], "--bound"),
+        (
+            vec!["--dipole-update".into(), "sometimes".into()],
+            "dipole_update",
+        ),
+    ];
+    for (args, said) in cases {
+        // Short runs in case a bad setting were taken: the case's own flags come last.
+        let out = magpile()
+            .args(["bench", "--steps", "10", "--repeats", "1"])
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(said), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
 }

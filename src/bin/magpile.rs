@@ -7,6 +7,8 @@
 //!   every model parameter settable, results in `--out DIR`.
 //! * `magpile surface [--alpha A] [--mode general|regularized] FILE` — the surface analysis
 //!   of a snapshot from any code ("x y r" per line), as JSON.
+//! * `magpile bench [--f F] [--pile FILE] [--steps N] [--json] ...` — the speed benchmark on
+//!   the committed steady piles (ns per particle-step), the same as `examples/bench.rs`.
 //!
 //! Std only: arguments and JSON are handled by hand so the library keeps its dependencies.
 
@@ -17,6 +19,8 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
 
+#[path = "../cli/bench.rs"]
+mod bench;
 #[path = "../cli/flow.rs"]
 mod flow;
 #[path = "../cli/plot.rs"]
@@ -26,6 +30,7 @@ mod report;
 #[path = "../cli/series.rs"]
 mod series;
 
+use bench::peak_rss_mib;
 use magpile::measure::steady_state::{SteadyState, SurfaceAverages, SurfaceSample};
 use series::{Mark, RunSeries};
 
@@ -69,6 +74,10 @@ USAGE
                                   --json: the same as a JSON array, an object per RUN_DIR
   magpile surface [--alpha A] [--mode general|regularized] [--bottom-length L] [--svg OUT] FILE
                                   surface analysis of a snapshot file, JSON on stdout
+  magpile bench [--f F] [--pile FILE] [--steps N] [--repeats R] [--refresh K] [--json] ...
+                                  speed benchmark on a committed steady pile (f = 0, 6, 25):
+                                  ns per particle-step, dipole pairs, peak memory, CPU
+                                  (`magpile bench --help` for its options)
   magpile help                    this text
 
 RUN OPTIONS
@@ -120,6 +129,11 @@ fn main() -> ExitCode {
             print!("{USAGE}");
             Ok(())
         }
+        Some("bench") if args[1..].iter().any(|a| a == "--help" || a == "-h") => {
+            print!("{BENCH_USAGE}");
+            Ok(())
+        }
+        Some("bench") => bench_command(&args[1..]),
         Some("run") => run(&args[1..]),
         Some("surface") => surface(&args[1..]),
         Some("sweep") => sweep(&args[1..]),
@@ -327,20 +341,10 @@ fn set_param(c: &mut Config, name: &str, v: &str) -> Result<(), Failure> {
     })
 }
 
-/// Peak resident memory of this process (MiB), from Linux's VmHWM; `None` elsewhere.
 /// Resets the process's peak resident memory to its current size (Linux ≥ 4.0:
 /// `/proc/self/clear_refs`), so that the next [`peak_rss_mib`] measures what follows.
 fn reset_peak_rss() -> bool {
     std::fs::write("/proc/self/clear_refs", "5").is_ok()
-}
-
-/// Peak resident memory of the process (MiB): VmHWM, since the start or the last
-/// [`reset_peak_rss`].
-fn peak_rss_mib() -> Option<f64> {
-    let status = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kib: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kib / 1024.0)
 }
 
 fn quick_default() -> Result<(), Failure> {
@@ -963,6 +967,216 @@ fn flow_command(args: &[String]) -> Result<(), Failure> {
             print!("{t}");
         }
     }
+    Ok(())
+}
+
+// ---------------------------------------------------------------------------------------
+// bench
+
+const BENCH_USAGE: &str = "\
+magpile bench — speed benchmark on a steady pile (issues #6, #36)
+
+USAGE
+  magpile bench [--f F] [--pile FILE] [--steps N] [--repeats R] [--refresh K]
+                [--dipole-update exact|bounded] [--bound METRES] [--param NAME=VALUE]... [--json]
+
+Loads a pile into the paper's set (a) at f (removal rule BeyondCutoff, insertion every 3000
+steps, as the pile was grown), runs it for N steps and prints the cost of a step: ns per
+particle-step (wall time and the thread's CPU time of World::step over the sum of the grains
+over the steps, best of R repeats), dipole pairs per grain within the magnetic cutoff (counted
+every 1000 steps, outside the timing), the peak resident memory (VmHWM), the instruction set
+of the dipole pass and the CPU. The same measurement as `cargo run --release --example bench`.
+
+OPTIONS
+  --f F               force ratio; without --pile, picks the committed pile          [6]
+                      benches/data/pile_f<F>.txt (F = 0, 6 or 25; built into the program)
+  --pile FILE         another pile: `#` lines, then `x y vx vy omega diameter frozen` (SI)
+  --steps N           steps per repeat (>= 1)                                          [20000]
+  --repeats R         repeats, the fastest is reported (>= 1)                          [3]
+  --refresh K         magnetic_refresh_interval: dipole forces every K steps           [1]
+  --dipole-update U   the parameter dipole_update (exact | bounded)
+  --bound METRES      the parameter dipole_displacement_bound (m)
+  --param NAME=VALUE  any parameter of magpile::Config (`magpile run --list-params`);
+                      the settings apply in the order given, after the pile's configuration
+  --json              one JSON object: f, steps, grains, ns_per_particle_step,
+                      ns_per_particle_step_cpu, dipole_pairs_per_grain, dipole_update,
+                      dipole_displacement_bound, refresh, repeats, instruction_set,
+                      cpu_model, peak_rss_mib, magpile_version, ...
+
+ENVIRONMENT
+  MAGPILE_SIMD=scalar|avx2  time a narrower dipole pass than the CPU's widest
+
+Exit codes: 0 success, 1 simulation error, 2 bad usage or malformed pile.
+";
+
+fn bench_command(args: &[String]) -> Result<(), Failure> {
+    let mut f: f64 = 6.0;
+    let mut pile: Option<PathBuf> = None;
+    let mut steps: u64 = 20_000;
+    let mut repeats: usize = 3;
+    let mut json = false;
+    // Parameter settings, in the order given.
+    let mut settings: Vec<(String, String)> = Vec::new();
+    let mut args = ArgWalk::new(args);
+    while let Some(a) = args.next_arg() {
+        match a {
+            "--f" => f = args.number(a)?,
+            "--pile" => pile = Some(PathBuf::from(args.value(a)?)),
+            "--steps" => steps = args.number(a)?,
+            "--repeats" => repeats = args.number(a)?,
+            "--refresh" => {
+                let k: u64 = args.number(a)?;
+                settings.push(("magnetic_refresh_interval".into(), k.to_string()));
+            }
+            "--dipole-update" => {
+                settings.push(("dipole_update".into(), args.value(a)?.to_string()));
+            }
+            "--bound" => {
+                let v = args.value(a)?;
+                parse_num::<f64>(a, v)?;
+                settings.push(("dipole_displacement_bound".into(), v.to_string()));
+            }
+            "--param" => {
+                let p = args.value(a)?;
+                let (k, v) = p.split_once('=').ok_or_else(|| {
+                    Failure::Usage(format!("--param wants NAME=VALUE, got `{p}`"))
+                })?;
+                settings.push((k.trim().to_string(), v.trim().to_string()));
+            }
+            "--json" => json = true,
+            other => return Err(Failure::Usage(format!("unknown bench option `{other}`"))),
+        }
+    }
+    if !(f.is_finite() && f >= 0.0) {
+        return Err(Failure::Usage(format!(
+            "--f must be a finite number >= 0, got {f}"
+        )));
+    }
+    if steps == 0 {
+        return Err(Failure::Usage("--steps must be at least 1".into()));
+    }
+    if repeats == 0 {
+        return Err(Failure::Usage("--repeats must be at least 1".into()));
+    }
+    let (grains, pile_name) = match &pile {
+        Some(p) => (
+            bench::read_pile(p).map_err(Failure::Input)?,
+            p.display().to_string(),
+        ),
+        None => (
+            bench::committed_pile(f)
+                .map_err(|e| Failure::Usage(format!("{e}; pass a pile with --pile FILE")))?,
+            bench::committed_pile_name(f),
+        ),
+    };
+    let mut cfg = bench::pile_config(f);
+    for (k, v) in &settings {
+        set_param(&mut cfg, k, v)?;
+    }
+    cfg.validate().map_err(|e| Failure::Usage(e.to_string()))?;
+    // A pile the engine refuses (a non-finite value, a non-positive diameter) is bad input;
+    // a failure while stepping is a simulation error.
+    World::from_snapshot(cfg.clone(), &grains)
+        .map_err(|e| Failure::Input(format!("{pile_name}: {e}")))?;
+    let t = bench::best_of(&cfg, &grains, steps, repeats)?;
+    let (update, bound) = bench::dipole_update(&cfg);
+    let peak = peak_rss_mib();
+    let cpu = bench::cpu_model();
+    let magnetic = cfg.force_ratio > 0.0;
+    if json {
+        let fields: Vec<(&str, Json)> = vec![
+            (
+                "magpile_version",
+                Json::Str(env!("CARGO_PKG_VERSION").into()),
+            ),
+            ("f", Json::Num(cfg.force_ratio)),
+            ("pile", Json::Str(pile_name)),
+            ("grains", Json::Int(t.grains as u64)),
+            ("grains_end", Json::Int(t.grains_end as u64)),
+            ("steps", Json::Int(steps)),
+            ("repeats", Json::Int(repeats as u64)),
+            ("refresh", Json::Int(cfg.magnetic_refresh_interval)),
+            ("dipole_update", Json::Str(update)),
+            (
+                "dipole_displacement_bound",
+                bound.map_or(Json::Null, Json::Num),
+            ),
+            ("ns_per_particle_step", Json::Num(t.ns_per_particle_step())),
+            (
+                "ns_per_particle_step_cpu",
+                Json::Num(t.cpu_ns_per_particle_step()),
+            ),
+            ("particle_steps", Json::Int(t.particle_steps)),
+            ("wall_seconds", Json::Num(t.wall_seconds)),
+            ("cpu_seconds", Json::Num(t.cpu_seconds)),
+            (
+                "dipole_pairs_per_grain",
+                Json::Num(t.dipole_pairs_per_grain()),
+            ),
+            ("dipole_pairs", Json::Num(t.dipole_pairs())),
+            (
+                "dipole_pairs_per_second",
+                Json::Num(t.dipole_pairs_per_second()),
+            ),
+            (
+                "magnetic_cutoff_d",
+                Json::Num(cfg.magnetic_cutoff_diameters),
+            ),
+            ("contact_list_rebuilds", Json::Int(t.lists[0])),
+            ("dipole_list_rebuilds", Json::Int(t.lists[1])),
+            ("peak_rss_mib", peak.map_or(Json::Null, Json::Num)),
+            (
+                "instruction_set",
+                Json::Str(magpile::instruction_set().into()),
+            ),
+            ("cpu_model", Json::Str(cpu)),
+        ];
+        let body: Vec<String> = fields
+            .iter()
+            .map(|(k, v)| format!("  {}: {}", json_string(k), v.render()))
+            .collect();
+        println!("{{\n{}\n}}", body.join(",\n"));
+        return Ok(());
+    }
+    let dipoles = if !magnetic {
+        "no dipoles (f = 0)".to_string()
+    } else {
+        let every = match cfg.magnetic_refresh_interval {
+            1 => "every step".to_string(),
+            k => format!("every {k} steps"),
+        };
+        let bound = match bound {
+            Some(b) if update != "exact" => format!(", bound {b} m"),
+            _ => String::new(),
+        };
+        format!("dipoles {every}, {update} update{bound}")
+    };
+    println!(
+        "magpile {} bench: f = {}, {pile_name} ({} grains), {steps} steps, best of {repeats}, {dipoles}",
+        env!("CARGO_PKG_VERSION"),
+        cfg.force_ratio,
+        t.grains,
+    );
+    println!(
+        "  ns / particle-step   {:.1} wall, {:.1} CPU",
+        t.ns_per_particle_step(),
+        t.cpu_ns_per_particle_step()
+    );
+    if magnetic {
+        println!(
+            "  dipole pairs/grain   {:.1} (within {} D̄)",
+            t.dipole_pairs_per_grain(),
+            cfg.magnetic_cutoff_diameters
+        );
+    }
+    println!(
+        "  peak RSS             {}",
+        peak.map_or("unknown".into(), |m| format!("{m:.1} MiB"))
+    );
+    println!(
+        "  machine              dipole pass {}, {cpu}",
+        magpile::instruction_set()
+    );
     Ok(())
 }
 
