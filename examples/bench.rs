@@ -4,14 +4,16 @@
 //! cargo run --release --example bench                  # all piles, 20 000 steps, best of 3
 //! cargo run --release --example bench -- --steps 5000 --repeats 1 --only 6
 //! cargo run --release --example bench -- --refresh 1,10,20 --only 6   # multiple time steps
+//! cargo run --release --example bench -- --updates bounded           # one dipole update
 //! cargo run --release --example bench -- --regenerate   # rebuild benches/data/ (minutes)
 //! ```
 //!
 //! Each pile `benches/data/pile_f<f>.txt` is loaded into a world with
 //! `Config::paper(PaperSet::A, f)` (insertion every 3000 steps and removal on the right, as in
-//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff`;
-//! dipoles computed every step, or every k steps with `--refresh k`, the multiple-time-step
-//! mode) and run for `--steps` steps. Reported per pile: ns per particle-step (wall time of
+//! the paper, with the removal rule the piles were grown with, `Removal::BeyondCutoff`) and
+//! run for `--steps` steps, once per dipole update of `--updates` (default both): the bounded
+//! update (the default of the engine, its default bound), and the exact one, every step, or
+//! every k steps with `--refresh k` (the multiple-time-step mode, exact update only). Reported per pile: ns per particle-step (wall time of
 //! `World::step` over Σ grains × steps, best repeat; also the thread's CPU time, which on a
 //! shared machine leaves out the waits for a core), dipole pairs within the cutoff (mean of
 //! samples taken every 1000 steps, outside the timing) and pairs per second, and the process's
@@ -25,7 +27,7 @@
 mod bench;
 
 use bench::{committed_pile, committed_pile_name, pile_config as bench_config, FORCE_RATIOS};
-use magpile::{Config, World};
+use magpile::{Config, DipoleUpdate, World};
 use std::fmt::Write as _;
 use std::path::PathBuf;
 use std::process::exit;
@@ -152,6 +154,17 @@ fn main() {
             .collect(),
         None => vec![1],
     };
+    let updates: Vec<DipoleUpdate> = match value("--updates") {
+        Some(v) => v
+            .split(',')
+            .map(|u| match u.trim() {
+                "bounded" => DipoleUpdate::Bounded,
+                "exact" => DipoleUpdate::Exact,
+                other => fail(&format!("--updates: `{other}` is not bounded or exact")),
+            })
+            .collect(),
+        None => vec![DipoleUpdate::Bounded, DipoleUpdate::Exact],
+    };
     if let Err(m) = magpile::check_simd_request() {
         fail(&m);
     }
@@ -164,17 +177,27 @@ fn main() {
         magpile::instruction_set()
     );
     println!(
-        "| f | k | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
+        "| f | update | k | grains | ns / particle-step | (CPU time) | dipole pairs | dipole pairs / s | peak RSS |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|");
+    // The bounded update (the default) first, then the exact one at each k of --refresh.
+    let mut cases: Vec<(DipoleUpdate, u64)> = Vec::new();
+    if refresh.contains(&1) && updates.contains(&DipoleUpdate::Bounded) {
+        cases.push((DipoleUpdate::Bounded, 1));
+    }
+    if updates.contains(&DipoleUpdate::Exact) {
+        cases.extend(refresh.iter().map(|&k| (DipoleUpdate::Exact, k)));
+    }
     for (f, grains) in &piles {
         let f = *f;
-        for &k in &refresh {
-            if f == 0.0 && k > 1 {
+        for &(update, k) in &cases {
+            // At f = 0 there are no dipoles: one row.
+            if f == 0.0 && (k > 1 || update != cases[0].0) {
                 continue;
             }
             let cfg = Config {
                 magnetic_refresh_interval: k,
+                dipole_update: update,
                 ..bench_config(f)
             };
             let best = bench::best_of(&cfg, grains, steps, repeats)
@@ -187,7 +210,8 @@ fn main() {
                 );
             }
             println!(
-                "| {f} | {k} | {} | {:.1} | {:.1} | {:.0} | {:.3e} | {:.1} MiB |",
+                "| {f} | {} | {k} | {} | {:.1} | {:.1} | {:.0} | {:.3e} | {:.1} MiB |",
+                update.name(),
                 best.grains,
                 best.ns_per_particle_step(),
                 best.cpu_ns_per_particle_step(),

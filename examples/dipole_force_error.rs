@@ -18,8 +18,9 @@
 //! every pair within the cutoff, ≈ 52 per grain, every step), and the full evaluations (pair
 //! list rebuilds, insertions, removals, freezing). Deterministic: the same table on every run
 //! of the same engine. Results: `docs/dipole_update.md`.
-#[path = "common/bench_piles.rs"]
-mod bench_piles;
+#[path = "../src/cli/bench.rs"]
+#[allow(dead_code)]
+mod bench;
 
 use magpile::{DipoleUpdate, World};
 
@@ -37,11 +38,12 @@ struct Row {
 }
 
 fn measure(f: f64, bound_diameters: f64, steps: u64) -> Row {
-    let mut cfg = bench_piles::pile_config(f);
+    let mut cfg = bench::pile_config(f);
     cfg.dipole_update = DipoleUpdate::Bounded;
     cfg.dipole_displacement_bound = bound_diameters * cfg.mean_diameter();
     let (g, rho) = (cfg.gravity, cfg.density);
-    let mut w = World::from_snapshot(cfg, &bench_piles::load(f)).unwrap();
+    let pile = bench::committed_pile(f).unwrap_or_else(|e| panic!("{e}"));
+    let mut w = World::from_snapshot(cfg, &pile).unwrap();
     let (mut sum2_mobile, mut n_mobile, mut sum2_moving) = (0.0, 0u64, 0.0);
     let mut moving = Vec::new();
     let mut max = 0.0f64;

@@ -134,7 +134,11 @@ fn main() {
     );
     println!("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for &f in &ratios {
-        let cfg = bench::pile_config(f);
+        // The exact (k = 1) trajectory.
+        let cfg = magpile::Config {
+            dipole_update: magpile::DipoleUpdate::Exact,
+            ..bench::pile_config(f)
+        };
         let magnetization = dipole::magnetization_from_force_ratio(
             cfg.force_ratio,
             cfg.density,

@@ -39,11 +39,13 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_SET_A = 0
   integer(c_int32_t), parameter :: MAGPILE_SET_B = 1
   integer(c_int32_t), parameter :: MAGPILE_SET_C = 2
+  integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_EXACT = 0
+  integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_BOUNDED = 1
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 2
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_PATCH = 1
-  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 201
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 3
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_PATCH = 0
+  integer(c_int32_t), parameter :: MAGPILE_VERSION_NUMBER = 300
 
   ! MAGPILE_WALL_LEFT = UINT64_MAX and MAGPILE_WALL_BOTTOM = UINT64_MAX - 1 read as -1 and -2.
   integer(c_int64_t), parameter :: MAGPILE_WALL_LEFT = -1_c_int64_t
@@ -87,6 +89,9 @@ module magpile
     integer(c_int32_t) :: removal
     integer(c_int32_t) :: insertion_mode
     integer(c_int64_t) :: magnetic_refresh_interval
+    real(c_double) :: dipole_displacement_bound
+    integer(c_int32_t) :: dipole_update
+    integer(c_int32_t) :: reserved0
   end type magpile_config
 
   type, bind(c) :: magpile_contact

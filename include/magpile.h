@@ -74,6 +74,17 @@
 #define MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM 2
 
 /**
+ * Dipole update `exact`: every pair within the cutoff at the current positions, every step.
+ */
+#define MAGPILE_DIPOLE_UPDATE_EXACT 0
+
+/**
+ * Dipole update `bounded` (the default): every pair force evaluated at positions within
+ * `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther.
+ */
+#define MAGPILE_DIPOLE_UPDATE_BOUNDED 1
+
+/**
  * The paper's set (a): fired insertion, no side walls.
  */
 #define MAGPILE_SET_A 0
@@ -126,17 +137,17 @@
 /**
  * Minor version of this header.
  */
-#define MAGPILE_VERSION_MINOR 2
+#define MAGPILE_VERSION_MINOR 3
 
 /**
  * Patch version of this header.
  */
-#define MAGPILE_VERSION_PATCH 1
+#define MAGPILE_VERSION_PATCH 0
 
 /**
  * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
  */
-#define MAGPILE_VERSION_NUMBER 201
+#define MAGPILE_VERSION_NUMBER 300
 
 /**
  * An opaque simulation. One thread at a time per simulation; a simulation may move between
@@ -307,6 +318,21 @@ typedef struct magpile_config {
      * model, k > 1 reuses them for k − 1 steps (multiple-time-step mode).
      */
     uint64_t magnetic_refresh_interval;
+    /**
+     * Bounded dipole update: largest distance (m) of the positions at which a pair force is
+     * evaluated from the grains' current ones (≥ 0, at most 0.1 mean diameters; default
+     * 4e-7, i.e. 5e-4 mean diameters). Ignored in the exact mode.
+     */
+    double dipole_displacement_bound;
+    /**
+     * `MAGPILE_DIPOLE_UPDATE_BOUNDED` (the default) or `MAGPILE_DIPOLE_UPDATE_EXACT`; the
+     * bounded mode needs `magnetic_refresh_interval` = 1.
+     */
+    int32_t dipole_update;
+    /**
+     * Must be 0 (keeps the struct free of padding; room for a later field).
+     */
+    int32_t reserved0;
 } magpile_config;
 
 /**

@@ -135,18 +135,14 @@ const CONTACT_SKIN_DIAMETERS: f64 = 0.25;
 /// Verlet skin of the dipole list, in mean diameters.
 const DIPOLE_SKIN_DIAMETERS: f64 = 0.25;
 
-/// Verlet skin of the bounded dipole update's pair list (m) for mean diameter `d` (m): wider
-/// than the exact pass's, as a listed pair costs only when one of its grains moves, while a
-/// rebuild costs a grid search. `MAGPILE_BOUNDED_SKIN` (in mean diameters) overrides it for
-/// measurements; the physics does not depend on it (the cached forces carry over).
+/// Verlet skin of the bounded dipole update's layout, in mean diameters: wider than the exact
+/// pass's, as a listed partner costs only when one of its grains moves, while a rebuild costs a
+/// sort (0.25, 0.5 and 1.0 D̄ measured within 5 % of each other at f = 25; 0.5 the fastest).
+const BOUNDED_DIPOLE_SKIN_DIAMETERS: f64 = 0.5;
+
+/// The bounded dipole update's skin (m) for mean diameter `d` (m).
 fn bounded_skin(d: f64) -> f64 {
-    static SKIN: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
-    d * *SKIN.get_or_init(|| {
-        std::env::var("MAGPILE_BOUNDED_SKIN")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(0.5)
-    })
+    BOUNDED_DIPOLE_SKIN_DIAMETERS * d
 }
 
 /// A simulation.

@@ -1133,12 +1133,12 @@ fn bench_prints_one_json_object() {
     // ≈ 52 pairs per grain within the 6.25 D̄ cutoff in that pile.
     let pairs = num("dipole_pairs_per_grain");
     assert!((30.0..80.0).contains(&pairs), "{text}");
-    // The engine's default dipole update, whether or not it has the parameter.
-    assert_eq!(string("dipole_update"), "exact");
-    assert!(matches!(
-        json.get("dipole_displacement_bound"),
-        Some(Flat::Num(_) | Flat::Null)
-    ));
+    // The engine's default dipole update and its default bound (m).
+    assert_eq!(string("dipole_update"), "bounded");
+    assert_eq!(
+        num("dipole_displacement_bound"),
+        magpile::config::DEFAULT_DIPOLE_DISPLACEMENT_BOUND
+    );
     assert!(!string("instruction_set").is_empty());
     assert!(!string("cpu_model").is_empty());
     assert_eq!(string("magpile_version"), env!("CARGO_PKG_VERSION"));

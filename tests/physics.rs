@@ -450,9 +450,10 @@ fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps(
 
 /// The bounded dipole update along a flowing pile: a short bottom (12 D̄) fed every 500 steps
 /// for 10⁶ steps, so that avalanches run off its end all along (grains added, frozen and
-/// removed, the layout rebuilt, references moved). Every 20 000 steps: each grain's magnetic
-/// force is within the stated bound of the exact model's at the current positions, and the
-/// running sums equal a full evaluation at the references to rounding (no drift).
+/// removed, the layout rebuilt, references moved). Every 20 000 steps, halfway between two
+/// insertions (an insertion makes the next step evaluate every sum afresh): each grain's
+/// magnetic force is within the stated bound of the exact model's at the current positions,
+/// and the running sums equal a full evaluation at the references to rounding (no drift).
 #[test]
 fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
     let cfg = Config {
@@ -471,10 +472,12 @@ fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
         cfg.mean_diameter(),
     );
     let (rho, g) = (cfg.density, cfg.gravity);
+    let (cfg_f, d_mean) = (cfg.force_ratio, cfg.mean_diameter());
     let mut w = World::new(cfg).unwrap();
     let (mut worst_mg, mut worst_ratio, mut worst_drift) = (0.0f64, 0.0f64, 0.0f64);
+    let mut compared = 0;
     for block in 0..50 {
-        w.step(20_000).unwrap();
+        w.step(if block == 0 { 20_250 } else { 20_000 }).unwrap();
         let [ux, uy, ex, ey] = w.dipole_force_check();
         let (x, y, r) = (w.x(), w.y(), w.radii());
         let n = x.len();
@@ -512,11 +515,16 @@ fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
                 }
             }
         }
+        // The head-to-tail attraction of two mean grains at contact, f m g (N): the scale of
+        // the largest pair forces a grain's sum has held.
+        let contact = cfg_f * rho * std::f64::consts::PI * d_mean.powi(3) / 6.0 * g;
         for i in 0..n {
             let err = (ux[i] - ex[i]).hypot(uy[i] - ey[i]);
-            // The bound, plus the rounding of two summation orders (1e-12 of Σ|F_ij|).
+            // The bound, plus the rounding of two summation orders (1e-12 of Σ|F_ij|), and of
+            // the forces of pairs that have since left the cutoff (1e-12 of a contact force:
+            // a sum of a few such terms, each removed again, leaves ~1e-16 of them).
             assert!(
-                err <= allow[i] + 1e-12 * abs[i],
+                err <= allow[i] + 1e-12 * (abs[i] + contact),
                 "step {}: grain {i}: error {err} N, bound {} N",
                 w.step_count(),
                 allow[i]
@@ -528,25 +536,28 @@ fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
             }
         }
         let [sx, sy, fx, fy] = w.dipole_sum_drift();
+        compared += usize::from(!sx.is_empty());
         for i in 0..sx.len() {
             let d = (sx[i] - fx[i]).abs().max((sy[i] - fy[i]).abs());
-            if abs[i] > 0.0 {
-                worst_drift = worst_drift.max(d / abs[i]);
-            }
+            worst_drift = worst_drift.max(d / (abs[i] + contact));
         }
         // At most 10 000 updates since the last full evaluation, each a few roundings of
-        // 1e-16 of the grain's Σ|F_ij|: 2e-12 even if they all had one sign.
+        // 1e-16 of the grain's Σ|F_ij| (or of the contact force, for pairs since gone): 2e-12
+        // even if they all had one sign.
         assert!(worst_drift <= 2e-12, "block {block}: drift {worst_drift}");
     }
     let s = w.dipole_update_stats();
     println!(
-        "10^6 steps: largest error {worst_mg:.3e} m g, {worst_ratio:.3} of the bound; drift          {worst_drift:.1e} of Σ|F_ij|; {} references moved, {} full evaluations, {} removed",
+        "10^6 steps: largest error {worst_mg:.3e} m g, {worst_ratio:.3} of the bound; drift          {worst_drift:.1e} of Σ|F_ij| + f m g; {} references moved, {} full evaluations, {} removed",
         s.moved_references,
         s.full_evaluations,
         w.outflow_total()
     );
-    // What the test is about happened: grains flowed off the end and references moved.
+    // What the test is about happened: grains flowed off the end, references moved, the
+    // forces erred (within the bound) and the sums were compared (not just evaluated afresh).
     assert!(w.outflow_total() > 500, "{} removed", w.outflow_total());
+    assert!(worst_ratio > 0.01, "the bound was never approached: {worst_ratio}");
+    assert!(compared >= 40, "{compared} of 50 drift comparisons");
     assert!(s.moved_references > 100_000);
 }
 

@@ -994,6 +994,7 @@ OPTIONS
   --steps N           steps per repeat (>= 1)                                          [20000]
   --repeats R         repeats, the fastest is reported (>= 1)                          [3]
   --refresh K         magnetic_refresh_interval: dipole forces every K steps           [1]
+                      (K > 1: the multiple-time-step mode, which sets dipole_update = exact)
   --dipole-update U   the parameter dipole_update (exact | bounded)
   --bound METRES      the parameter dipole_displacement_bound (m)
   --param NAME=VALUE  any parameter of magpile::Config (`magpile run --list-params`);
@@ -1026,6 +1027,10 @@ fn bench_command(args: &[String]) -> Result<(), Failure> {
             "--repeats" => repeats = args.number(a)?,
             "--refresh" => {
                 let k: u64 = args.number(a)?;
+                // Multiple time steps hold the exact forces: they imply the exact update.
+                if k > 1 {
+                    settings.push(("dipole_update".into(), "exact".into()));
+                }
                 settings.push(("magnetic_refresh_interval".into(), k.to_string()));
             }
             "--dipole-update" => {

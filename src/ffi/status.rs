@@ -39,11 +39,11 @@ pub const MAGPILE_NO_DATA: magpile_status = 10;
 /// Major version of this header (must agree with `magpile_version_number()` at run time).
 pub const MAGPILE_VERSION_MAJOR: u32 = 0;
 /// Minor version of this header.
-pub const MAGPILE_VERSION_MINOR: u32 = 2;
+pub const MAGPILE_VERSION_MINOR: u32 = 3;
 /// Patch version of this header.
-pub const MAGPILE_VERSION_PATCH: u32 = 1;
+pub const MAGPILE_VERSION_PATCH: u32 = 0;
 /// `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
-pub const MAGPILE_VERSION_NUMBER: u32 = 201;
+pub const MAGPILE_VERSION_NUMBER: u32 = 300;
 
 /// Errors of the FFI layer: the engine's plus the ABI's own.
 pub(crate) enum FfiError {
