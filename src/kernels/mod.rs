@@ -319,7 +319,7 @@ fn bounded_update_pass(simd: Option<Simd>, v: bounded::Pass<'_>) -> u64 {
         Simd::Scalar => bounded::update_pass(v),
         // SAFETY: AVX2 and FMA were detected (`Simd::widest`).
         #[cfg(target_arch = "x86_64")]
-        Simd::Avx2 => unsafe { x86::bounded_update_pass_fma(v) },
+        Simd::Avx2 => unsafe { x86::bounded_update_pass_avx2(v) },
         // SAFETY: AVX-512F and FMA were detected (`Simd::widest`).
         #[cfg(target_arch = "x86_64")]
         Simd::Avx512 => unsafe { x86::bounded_update_pass_avx512(v) },

@@ -21,13 +21,103 @@ pub(super) unsafe fn bounded_full_pass_fma(v: bounded::Pass<'_>) {
     bounded::full_pass(v)
 }
 
-/// [`bounded::update_pass`] compiled with the FMA instruction (the same operations and bits).
+/// [`bounded::update_pass`] with AVX2: a group of 8 partners as two halves of 4 lanes in
+/// 256-bit registers (the second half skipped when the group uses 4 lanes or fewer), read and
+/// written as whole vectors, the forces at the old and the new reference side by side. Every
+/// lane does the portable pass's operations in its order, so the bits are the same: a skipped
+/// half would only add +0 to sums that are never −0 (they start at +0, and x − x = +0).
 ///
 /// # Safety
-/// The CPU must have FMA.
-#[target_feature(enable = "fma")]
-pub(super) unsafe fn bounded_update_pass_fma(v: bounded::Pass<'_>) -> u64 {
-    bounded::update_pass(v)
+/// The CPU must have AVX2 and FMA.
+#[target_feature(enable = "avx2,fma")]
+pub(super) unsafe fn bounded_update_pass_avx2(v: bounded::Pass<'_>) -> u64 {
+    v.checked_len();
+    let (starts, groups) = (v.layout.group_start(), v.layout.groups());
+    let (xr, yr, q) = (v.xr.as_mut_ptr(), v.yr.as_mut_ptr(), v.q.as_ptr());
+    let (sfx, sfy) = (v.sum_fx.as_mut_ptr(), v.sum_fy.as_mut_ptr());
+    let (one, half_c, three_eighths, minus_five, two) = (
+        _mm256_set1_pd(1.0),
+        _mm256_set1_pd(0.5),
+        _mm256_set1_pd(0.375),
+        _mm256_set1_pd(-5.0),
+        _mm256_set1_pd(2.0),
+    );
+    let ones_f32 = _mm_set1_ps(1.0);
+    let cut2 = _mm256_set1_pd(v.cut2);
+    // USED[l]: all bits set in the lanes below l (l = 0..=8 used lanes of a group).
+    const fn used_lanes() -> [[i64; 8]; 9] {
+        let mut t = [[0i64; 8]; 9];
+        let mut l = 0;
+        while l <= 8 {
+            let mut i = 0;
+            while i < l {
+                t[l][i] = -1;
+                i += 1;
+            }
+            l += 1;
+        }
+        t
+    }
+    static USED: [[i64; 8]; 9] = used_lanes();
+    // `pair_force` on 4 lanes; `used` masks the lanes (all bits set or clear).
+    let force = |xj: __m256d, yj: __m256d, qq: __m256d, x: __m256d, y: __m256d, used: __m256d| {
+        let dx = _mm256_sub_pd(xj, x);
+        let dy = _mm256_sub_pd(yj, y);
+        let dy2 = _mm256_mul_pd(dy, dy);
+        let r2 = _mm256_fmadd_pd(dx, dx, dy2);
+        let keep = _mm256_and_pd(_mm256_cmp_pd::<_CMP_LT_OQ>(r2, cut2), used);
+        let guess = _mm_div_ps(ones_f32, _mm_sqrt_ps(_mm256_cvtpd_ps(r2)));
+        let y0 = _mm256_cvtps_pd(guess);
+        let e = _mm256_fnmadd_pd(_mm256_mul_pd(r2, y0), y0, one);
+        let p = _mm256_fmadd_pd(e, _mm256_fmadd_pd(e, three_eighths, half_c), one);
+        let inv_r = _mm256_mul_pd(y0, p);
+        let inv_r2 = _mm256_mul_pd(inv_r, inv_r);
+        let pre = _mm256_mul_pd(_mm256_mul_pd(_mm256_mul_pd(qq, inv_r2), inv_r2), inv_r);
+        let radial = _mm256_fmadd_pd(minus_five, _mm256_mul_pd(dy2, inv_r2), one);
+        let a = _mm256_mul_pd(pre, radial);
+        let c = _mm256_fmadd_pd(two, pre, a);
+        // Masked lanes: +0 (all bits clear), as the portable pass's 0.0.
+        (
+            _mm256_and_pd(_mm256_mul_pd(a, dx), keep),
+            _mm256_and_pd(_mm256_mul_pd(c, dy), keep),
+        )
+    };
+    let mut visited = 0u64;
+    for &(k, xn, yn) in v.moved {
+        let k = k as usize;
+        let (xo, yo) = (_mm256_set1_pd(*xr.add(k)), _mm256_set1_pd(*yr.add(k)));
+        let (xn_v, yn_v) = (_mm256_set1_pd(xn), _mm256_set1_pd(yn));
+        let qk = _mm256_set1_pd(*q.add(k));
+        let mut acc = [_mm256_setzero_pd(); 4];
+        for g in &groups[starts[k] as usize..starts[k + 1] as usize] {
+            visited += g.lanes as u64;
+            let used = USED[g.lanes as usize].as_ptr();
+            for h in 0..(1 + (g.lanes > 4) as usize) {
+                let c = g.start as usize + 4 * h;
+                let mask =
+                    _mm256_castsi256_pd(_mm256_loadu_si256(used.add(4 * h) as *const __m256i));
+                let (xj, yj) = (_mm256_loadu_pd(xr.add(c)), _mm256_loadu_pd(yr.add(c)));
+                let qq = _mm256_mul_pd(qk, _mm256_loadu_pd(q.add(c)));
+                let (nx, ny) = force(xj, yj, qq, xn_v, yn_v, mask);
+                let (ox, oy) = force(xj, yj, qq, xo, yo, mask);
+                let (dx, dy) = (_mm256_sub_pd(nx, ox), _mm256_sub_pd(ny, oy));
+                _mm256_storeu_pd(sfx.add(c), _mm256_add_pd(_mm256_loadu_pd(sfx.add(c)), dx));
+                _mm256_storeu_pd(sfy.add(c), _mm256_add_pd(_mm256_loadu_pd(sfy.add(c)), dy));
+                acc[h] = _mm256_add_pd(acc[h], dx);
+                acc[2 + h] = _mm256_add_pd(acc[2 + h], dy);
+            }
+        }
+        let (mut sx, mut sy) = ([0.0f64; LANES], [0.0f64; LANES]);
+        _mm256_storeu_pd(sx.as_mut_ptr(), acc[0]);
+        _mm256_storeu_pd(sx.as_mut_ptr().add(4), acc[1]);
+        _mm256_storeu_pd(sy.as_mut_ptr(), acc[2]);
+        _mm256_storeu_pd(sy.as_mut_ptr().add(4), acc[3]);
+        *sfx.add(k) -= super::tree(sx);
+        *sfy.add(k) -= super::tree(sy);
+        *xr.add(k) = xn;
+        *yr.add(k) = yn;
+    }
+    visited
 }
 
 /// [`bounded::update_pass`] with AVX-512F: one group of 8 partners per 512-bit register, read
