@@ -848,7 +848,7 @@ def cost_lammps(exe, work, f, respa):
     run(cmd, work, log + ".out")
     wall, nsteps, n_end, cpu, n_mean = parse_loop(log)
     inner = nsteps * respa if respa > 1 else nsteps
-    return {"code": "lammps", "f": f, "k": respa, "grains": len(rows), "grains_end": n_end,
+    return {"code": "lammps", "f": f, "update": "exact", "k": respa, "grains": len(rows), "grains_end": n_end,
             "steps": inner, "wall_s": wall, "cpu_frac": cpu,
             "ns_wall": wall * 1e9 / (n_mean * inner), "ns_cpu": wall * cpu * 1e9 / (n_mean * inner),
             "load": load, "cmd": shorten(cmd, work).replace(ROOT + "/", "")}
@@ -866,7 +866,7 @@ def cost_liggghts(exe, work):
     load = loadavg()
     run(cmd, work, log + ".out")
     wall, nsteps, n_end, cpu, n_mean = parse_loop(log)  # LIGGGHTS prints no "% CPU use": nan
-    return {"code": "liggghts", "f": 0.0, "k": 1, "grains": len(rows), "grains_end": n_end,
+    return {"code": "liggghts", "f": 0.0, "update": "exact", "k": 1, "grains": len(rows), "grains_end": n_end,
             "steps": nsteps, "wall_s": wall, "cpu_frac": cpu,
             "ns_wall": wall * 1e9 / (n_mean * nsteps), "ns_cpu": wall * cpu * 1e9 / (n_mean * nsteps),
             "load": load, "cmd": shorten(cmd, work)}
@@ -888,7 +888,7 @@ def cost_yade(exe, work):
     run(cmd, work, os.path.join(work, "yade_f0.log"))
     wall, cpu, nsteps, bodies = open(out).read().split()
     wall, cpu, nsteps = float(wall), float(cpu), int(nsteps)
-    return {"code": "yade", "f": 0.0, "k": 1, "grains": len(rows), "grains_end": int(bodies),
+    return {"code": "yade", "f": 0.0, "update": "exact", "k": 1, "grains": len(rows), "grains_end": int(bodies),
             "steps": nsteps, "wall_s": wall, "cpu_frac": cpu / wall,
             "ns_wall": wall * 1e9 / (len(rows) * nsteps), "ns_cpu": cpu * 1e9 / (len(rows) * nsteps),
             "load": load, "cmd": shorten(cmd, work).replace(ROOT + "/", "")}
@@ -897,7 +897,9 @@ def cost_yade(exe, work):
 def cost_magpile():
     """magpile's own speed benchmark on the same piles (examples/bench.rs, whose loading and
     timing are src/cli/bench.rs, the code of `magpile bench`): its markdown table, read by
-    column name. It includes the paper's insertion (every 3000 steps) and removal."""
+    column name, one row per f, dipole update (bounded, the engine's default, at k = 1; exact at
+    every k of --refresh; a table without the update column is exact) and k. It includes the
+    paper's insertion (every 3000 steps) and removal."""
     subprocess.run(["cargo", "build", "--release", "--example", "bench"], cwd=ROOT, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     args = ["--steps", str(COST_STEPS), "--repeats", "1", "--refresh", f"1,{COST_RESPA}"]
@@ -912,10 +914,11 @@ def cost_magpile():
             continue
         if header and len(cells) == len(header) and cells[0] and not cells[0].startswith("-"):
             row = dict(zip(header, cells))
-            f, k = float(row["f"]), int(row["k"])
+            f, k, update = float(row["f"]), int(row["k"]), row.get("update", "exact")
             ns, ns_cpu = float(row["ns / particle-step"]), float(row["(CPU time)"])
             n = int(row["grains"])
-            results.append({"code": "magpile", "f": f, "k": k, "grains": n, "grains_end": None,
+            results.append({"code": "magpile", "f": f, "update": update, "k": k, "grains": n,
+                            "grains_end": None,
                             "steps": COST_STEPS, "wall_s": ns * 1e-9 * n * COST_STEPS,
                             "cpu_frac": ns_cpu / ns, "ns_wall": ns, "ns_cpu": ns_cpu, "load": load,
                             "cmd": "cargo run --release --example bench -- " + " ".join(args)})
@@ -939,7 +942,8 @@ def git_describe():
 def cost_bench(peers, keep=False):
     """Times every code on the same committed piles in one invocation, COST_REPEATS rounds
     (each round: magpile, then each peer, one process at a time); keeps the best round per
-    code and case (lowest wall ns per particle-step) and writes reference/COST_FILE."""
+    code and case (code, f, dipole update, k: lowest wall ns per particle-step) and writes
+    reference/COST_FILE."""
     work = tempfile.mkdtemp(prefix="peers-cost-")
     versions, best, loads = {"magpile": "magpile " + git_describe()}, {}, [loadavg()]
     exes = {p: shutil.which(PEERS[p][0]) for p in ("lammps", "liggghts", "yade") if p in peers}
@@ -966,8 +970,8 @@ def cost_bench(peers, keep=False):
         for name, job in jobs:
             print(f"cost: round {rep + 1}/{COST_REPEATS}: {name} (load {loadavg()})", flush=True)
             for r in job():
-                key = (r["code"], r["f"], r["k"])
-                print(f"  {r['code']} f = {r['f']:g} k = {r['k']}: {r['ns_wall']:.1f} ns wall, "
+                key = (r["code"], r["f"], r["update"], r["k"])
+                print(f"  {r['code']} f = {r['f']:g} {r['update']} k = {r['k']}: {r['ns_wall']:.1f} ns wall, "
                       f"{fmt_nan(r['ns_cpu'], 1)} ns CPU")
                 if key not in best or r["ns_wall"] < best[key]["ns_wall"]:
                     best[key] = r
@@ -977,7 +981,13 @@ def cost_bench(peers, keep=False):
     else:
         shutil.rmtree(work, ignore_errors=True)
     order = {"magpile": 0, "lammps": 1, "liggghts": 2, "yade": 3}
-    rows = sorted(best.values(), key=lambda r: (r["f"], r["k"], order[r["code"]]))
+    updates = {"bounded": 0, "exact": 1}
+    rows = sorted(best.values(), key=lambda r: (r["f"], r["k"], order[r["code"]], updates.get(r["update"], 2)))
+    ratios = cost_ratios(best)
+    if ratios:
+        print("  LAMMPS / magpile (how many times faster magpile is):")
+        for line in ratios:
+            print(f"    {line}")
     if os.path.basename(COST_FILE) != COST_FILE or not COST_FILE.endswith(".txt"):
         raise ValueError(f"PEERS_COST_FILE must be a plain file name ending in .txt, got {COST_FILE!r}")
     path = os.path.join(REF, COST_FILE)
@@ -1004,16 +1014,60 @@ def cost_bench(peers, keep=False):
                   "(LAMMPS's '% CPU use' of the loop, YADE's process_time, magpile's thread CPU time; LIGGGHTS prints none: '-')\n")
         out.write("# note: k = steps between dipole evaluations (LAMMPS: run_style respa 2 k; magpile: "
                   "--refresh k); f = 0 has no dipoles. Best of the rounds per row.\n")
+        out.write("# note: update = magpile's dipole update: bounded (the engine's default, "
+                  "dipole_update = bounded, k = 1: each pair force evaluated at reference positions, "
+                  f"re-evaluated when a grain has moved more than the bound delta = {magpile_bound()} m "
+                  "from its reference) or exact (every pair at the current positions every k steps); "
+                  "the peers compute every pair every step (LAMMPS with respa: every k steps): exact\n")
+        for line in ratios:
+            out.write(f"# ratio LAMMPS / magpile (how many times faster magpile is), {line}\n")
         out.write("# note: magpile inserts a grain every 3000 steps and removes grains past the edge; "
                   "the peers only evolve the pile (grains_end = their grain count at the end)\n")
-        out.write("# columns: code f k grains grains_end steps wall_s cpu_fraction ns_per_particle_step "
+        out.write("# columns: code f update k grains grains_end steps wall_s cpu_fraction ns_per_particle_step "
                   "ns_per_particle_step_cpu load_before\n")
         for r in rows:
-            out.write(f"{r['code']} {r['f']:g} {r['k']} {r['grains']} "
+            out.write(f"{r['code']} {r['f']:g} {r['update']} {r['k']} {r['grains']} "
                       f"{'-' if r['grains_end'] is None else r['grains_end']} {r['steps']} "
                       f"{r['wall_s']:.4f} {fmt_nan(r['cpu_frac'], 3)} {r['ns_wall']:.1f} {fmt_nan(r['ns_cpu'], 1)} "
                       f"{r['load']}\n")
     print(f"  wrote {os.path.relpath(path, ROOT)}")
+
+
+def cost_ratios(best):
+    """LAMMPS's ns / magpile's, wall and CPU, for each f: magpile's bounded row against LAMMPS
+    every step, and exact against exact at each k (k = 1: every step; k > 1: LAMMPS's respa)."""
+    lines = []
+    for f in COST_F:
+        for (code, g, update, k), m in sorted(best.items(), key=lambda kv: (kv[0][3], kv[0][2])):
+            if code != "magpile" or g != f:
+                continue
+            lmp = best.get(("lammps", f, "exact", 1 if update == "bounded" else k))
+            if lmp is None:
+                continue
+            if f == 0:
+                label = f"f = 0 (no dipoles): LAMMPS / magpile {update}"
+            elif update == "bounded":
+                label = f"f = {f:g}: LAMMPS every step (k = 1) / magpile bounded (k = {k})"
+            elif k == 1:
+                label = f"f = {f:g}: exact / exact, every step: LAMMPS (k = 1) / magpile exact (k = 1)"
+            else:
+                label = (f"f = {f:g}: exact / exact, dipoles every {k} steps: LAMMPS respa (k = {k}) / "
+                         f"magpile exact (k = {k})")
+            cpu = lmp["ns_cpu"] / m["ns_cpu"]
+            lines.append(f"{label}: {lmp['ns_wall'] / m['ns_wall']:.1f} wall, {fmt_nan(cpu, 1)} CPU")
+    return lines
+
+
+def magpile_bound():
+    """The engine's default bound of the bounded dipole update (m), from src/config.rs."""
+    import re
+
+    try:
+        m = re.search(r"DEFAULT_DIPOLE_DISPLACEMENT_BOUND: f64 = ([0-9.eE+-]+);",
+                      open(os.path.join(ROOT, "src", "config.rs")).read())
+        return m.group(1) if m else "(unknown)"
+    except OSError:
+        return "(unknown)"
 
 
 def fmt_nan(x, digits):
