@@ -7,5 +7,5 @@ for k in 10 20 50 5 100 1; do
   out=runs/mts/f6_seta_k${k}_seed1
   [ -f "$out/summary.json" ] && continue
   "$MAGPILE" run --f 6 --set a --insertions 2000 --seed 1 \
-    --param magnetic_refresh_interval=$k --param removal=beyond_cutoff --out "$out" --quiet
+    --param dipole_update=exact --param magnetic_refresh_interval=$k --param removal=beyond_cutoff --out "$out" --quiet
 done

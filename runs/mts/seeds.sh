@@ -6,5 +6,5 @@ for seed in "$@"; do
   out=runs/mts/f6_seta_k${k}_seed${seed}
   [ -f "$out/summary.json" ] && continue
   "$MAGPILE" run --f 6 --set a --insertions 2000 --seed "$seed" \
-    --param magnetic_refresh_interval=$k --param removal=beyond_cutoff --out "$out" --quiet
+    --param dipole_update=exact --param magnetic_refresh_interval=$k --param removal=beyond_cutoff --out "$out" --quiet
 done
