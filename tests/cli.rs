@@ -1233,3 +1233,67 @@ fn bad_bench_input_exits_2() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// `--pile` starts a run from given grains: the built-in steady pile at f = 0 (659 grains, of
+/// which 39 frozen) keeps its grains at the start (the first sample counts them all), the
+/// summary and config.txt name the source, and an unknown built-in pile or an unreadable file
+/// is refused with exit 2 before anything is written.
+#[test]
+fn a_run_can_start_from_a_built_in_or_given_pile() {
+    let dir = tmp("from-pile");
+    let out = magpile()
+        .args([
+            "run",
+            "--f",
+            "0",
+            "--insertions",
+            "3",
+            "--pile",
+            "builtin:f0",
+            "--quiet",
+        ])
+        .arg("--out")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert_ok(&out);
+    let summary = std::fs::read_to_string(dir.join("summary.json")).unwrap();
+    assert!(
+        summary.contains("\"initial_pile\": \"builtin:f0\""),
+        "{summary}"
+    );
+    let config = std::fs::read_to_string(dir.join("config.txt")).unwrap();
+    assert!(
+        config.contains("# started from the 659 grains of --pile builtin:f0"),
+        "{config}"
+    );
+    // 9000 steps are far too few for 659 grains to leave: the pile is still there.
+    let finals = std::fs::read_to_string(dir.join("final.txt")).unwrap();
+    let grains = finals.lines().filter(|l| !l.starts_with('#')).count();
+    assert!(
+        (640..=665).contains(&grains),
+        "{grains} grains in final.txt"
+    );
+    for bad in ["builtin:f7", "/nonexistent/pile.txt"] {
+        let dir = tmp("from-bad-pile");
+        let out = magpile()
+            .args([
+                "run",
+                "--insertions",
+                "3",
+                "--pile",
+                bad,
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(2), "{bad}");
+        assert!(!String::from_utf8_lossy(&out.stderr).trim().is_empty());
+        assert!(
+            !dir.join("config.txt").exists(),
+            "{bad}: nothing is written"
+        );
+    }
+}

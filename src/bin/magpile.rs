@@ -1,7 +1,8 @@
 //! `magpile`: the command-line program.
 //!
-//! * `magpile` (no arguments) — the quick default: the paper's set (a) at f = 6, at the paper's
-//!   insertion rate, 1100 insertions (a few CPU minutes); prints particles, outflow, angle of
+//! * `magpile` (no arguments) — the quick default: the paper's set (a) at f = 0, at the paper's
+//!   insertion rate, 800 insertions onto the built-in steady pile (about a minute; results in
+//!   `./magpile-quick`); prints particles, outflow, angle of
 //!   repose, roughness.
 //! * `magpile run [options]` — one simulation with the paper's defaults (12000 insertions),
 //!   every model parameter settable, results in `--out DIR`.
@@ -47,7 +48,8 @@ const USAGE: &str = "\
 magpile — 2-D DEM of piles of magnetized grains (Fazekas, Kertész, Wolf, PRE 71, 061303, 2005)
 
 USAGE
-  magpile                         quick default: set (a), f = 6, 1100 insertions (a few minutes)
+  magpile                         quick default: set (a), f = 0, 800 insertions onto the built-in
+                                  steady pile (about a minute); results in ./magpile-quick
   magpile run [OPTIONS]           one simulation (paper defaults: set a, f 0, 12000 insertions)
   magpile sweep --f 0,2,4 --sets a,b --seeds 1,2 --out DIR [--jobs N] [run options]
                                   one run per combination, in the order given, N at a time
@@ -86,6 +88,9 @@ RUN OPTIONS
   --insertions N      grains to insert, one every --interval steps             [12000]
   --interval N        steps between insertions                                  [3000]
   --seed S            random seed                                               [1]
+  --pile FILE         start from these grains instead of an empty box: `#` lines, then
+                      `x y vx vy omega diameter frozen` (SI) per grain, or builtin:f0,
+                      builtin:f6, builtin:f25 (the steady piles of benches/data, set a)
   --out DIR           write summary.json (last, when the run is complete), config.txt,
                       counts.csv, surface.csv, outflow.csv (appended as the run goes),
                       avalanches.csv, final.txt and pile.svg into DIR; DIR/lock holds the
@@ -200,6 +205,9 @@ struct RunOptions {
     /// Other runs share this process at the same time (a sweep with several jobs): the peak
     /// memory in the summary is then the process's, not this run's.
     shared_process: bool,
+    /// The grains the run starts from (`--pile`), with the name of their source; `None`: an
+    /// empty box.
+    initial: Option<(String, Vec<magpile::ParticleState>)>,
 }
 
 fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
@@ -215,10 +223,28 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
     let mut quiet = false;
     let mut checkpoint_every = 1_000_000;
     let mut snapshot_every = 0;
+    let mut initial = None;
     let mut args = ArgWalk::new(args);
     while let Some(a) = args.next_arg() {
         match a {
             "--f" => f = args.number(a)?,
+            "--pile" => {
+                let v = args.value(a)?;
+                let grains = match v.strip_prefix("builtin:f") {
+                    Some(pf) => pf
+                        .parse::<f64>()
+                        .ok()
+                        .and_then(|pf| bench::committed_pile(pf).ok())
+                        .ok_or_else(|| {
+                            Failure::Usage(format!(
+                                "--pile {v}: the built-in piles are builtin:f0, builtin:f6 and \
+                                 builtin:f25"
+                            ))
+                        })?,
+                    None => bench::read_pile(std::path::Path::new(v)).map_err(Failure::Input)?,
+                };
+                initial = Some((v.to_string(), grains));
+            }
             "--set" => {
                 set = match args.value(a)? {
                     "a" | "A" => 'a',
@@ -293,6 +319,7 @@ fn parse_run(args: &[String]) -> Result<Option<RunOptions>, Failure> {
         snapshot_every,
         skip_finished: false,
         shared_process: false,
+        initial,
     }))
 }
 
@@ -348,12 +375,68 @@ fn reset_peak_rss() -> bool {
 }
 
 fn quick_default() -> Result<(), Failure> {
-    println!("magpile {}: quick default run — the paper's set (a), f = 6, one grain every 3000 steps of 5 µs,", env!("CARGO_PKG_VERSION"));
-    println!("1100 insertions: the pile forms and starts to overflow (the paper: 12000; `magpile help` for full runs).\n");
-    let args: Vec<String> = ["--f", "6", "--set", "a", "--insertions", "1100"]
-        .iter()
-        .map(|s| s.to_string())
-        .collect();
+    println!(
+        "magpile {}: quick default run — the paper's set (a) at f = 0, one grain every 3000 \
+         steps of 5 µs,",
+        env!("CARGO_PKG_VERSION")
+    );
+    println!(
+        "800 insertions onto the built-in steady pile of 659 grains (benches/data/pile_f0.txt): \
+         about a minute;\nresults in ./magpile-quick. Magnetized: `magpile run --f 6 --pile \
+         builtin:f6 --insertions 2000 --out DIR`;\nthe paper's runs: 12000 insertions from an \
+         empty box (`magpile help`).\n"
+    );
+    // The folder is the quick run's own: a previous quick run's outputs are replaced, any
+    // other file makes it refuse (it never deletes what it did not write).
+    let dir = std::path::Path::new("magpile-quick");
+    if dir.exists() {
+        const OWN: [&str; 10] = [
+            "summary.json",
+            "config.txt",
+            "counts.csv",
+            "surface.csv",
+            "outflow.csv",
+            "avalanches.csv",
+            "final.txt",
+            "pile.svg",
+            "checkpoint.bin",
+            "progress.txt",
+        ];
+        let entries = std::fs::read_dir(dir)
+            .map_err(|e| Failure::Run(format!("cannot read {}: {e}", dir.display())))?;
+        let mut own = Vec::new();
+        for e in entries {
+            let e = e.map_err(|e| Failure::Run(format!("cannot read {}: {e}", dir.display())))?;
+            let name = e.file_name();
+            if !OWN.iter().any(|o| name == *o) {
+                return Err(Failure::Usage(format!(
+                    "{} holds {}, which a quick run does not write: move it away first",
+                    dir.display(),
+                    name.to_string_lossy()
+                )));
+            }
+            own.push(e.path());
+        }
+        for p in own {
+            std::fs::remove_file(&p)
+                .map_err(|e| Failure::Run(format!("cannot remove {}: {e}", p.display())))?;
+        }
+    }
+    let args: Vec<String> = [
+        "--f",
+        "0",
+        "--set",
+        "a",
+        "--insertions",
+        "800",
+        "--pile",
+        "builtin:f0",
+        "--out",
+        "magpile-quick",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
     run(&args)
 }
 
@@ -425,7 +508,10 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
             )
         }
         None => (
-            World::new(cfg.clone())?,
+            match &opts.initial {
+                Some((_, grains)) => World::from_snapshot(cfg.clone(), grains)?,
+                None => World::new(cfg.clone())?,
+            },
             PileObserver::new(observer_options, cfg.time_step, opts.out.is_some())?,
             opts.out
                 .as_deref()
@@ -1633,6 +1719,13 @@ impl Summary {
                 "dipole_displacement_bound_m".into(),
                 Json::Num(world.config().dipole_displacement_bound),
             ),
+            // The grains the run started from (`--pile`), or null for an empty box.
+            (
+                "initial_pile".into(),
+                opts.initial
+                    .as_ref()
+                    .map_or(Json::Null, |(name, _)| Json::Str(name.clone())),
+            ),
             // The removal rule as config.txt writes it (below_bottom, beyond_cutoff, false):
             // the model choice that most changes the avalanches above f ≈ 4.
             (
@@ -1774,6 +1867,13 @@ fn config_text(config: &Config, opts: &RunOptions) -> String {
         env!("CARGO_PKG_VERSION"),
         opts.set
     );
+    if let Some((name, grains)) = &opts.initial {
+        let _ = writeln!(
+            text,
+            "# started from the {} grains of --pile {name}",
+            grains.len()
+        );
+    }
     for (k, v) in config.parameters() {
         let _ = writeln!(text, "{k} = {v}");
     }
