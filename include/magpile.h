@@ -74,13 +74,15 @@
 #define MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM 2
 
 /**
- * Dipole update `exact`: every pair within the cutoff at the current positions, every step.
+ * Dipole update `exact` (the default): every pair within the cutoff at the current positions,
+ * every step (the paper's model).
  */
 #define MAGPILE_DIPOLE_UPDATE_EXACT 0
 
 /**
- * Dipole update `bounded` (the default): every pair force evaluated at positions within
- * `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther.
+ * Dipole update `bounded`: every pair force evaluated at positions within
+ * `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther;
+ * about twice as fast, but it steepens the f = 6 pile by about 1.4° at the default bound.
  */
 #define MAGPILE_DIPOLE_UPDATE_BOUNDED 1
 
@@ -325,7 +327,7 @@ typedef struct magpile_config {
      */
     double dipole_displacement_bound;
     /**
-     * `MAGPILE_DIPOLE_UPDATE_BOUNDED` (the default) or `MAGPILE_DIPOLE_UPDATE_EXACT`; the
+     * `MAGPILE_DIPOLE_UPDATE_EXACT` (the default) or `MAGPILE_DIPOLE_UPDATE_BOUNDED`; the
      * bounded mode needs `magnetic_refresh_interval` = 1.
      */
     int32_t dipole_update;

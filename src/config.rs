@@ -64,12 +64,14 @@ pub enum Removal {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum DipoleUpdate {
     /// Every pair within the cutoff evaluated at the current positions, every step: the
-    /// paper's model as written (with `magnetic_refresh_interval` = 1).
+    /// paper's model as written (with `magnetic_refresh_interval` = 1). The default.
     Exact,
     /// Every pair force evaluated at reference positions within `dipole_displacement_bound`
     /// of the current ones; a pair is re-evaluated only when one of its grains moved farther
-    /// than the bound from its reference (`docs/dipole_update.md`). A bound of 0 is the exact
-    /// model.
+    /// than the bound from its reference. A bound of 0 is the exact model. About twice as fast
+    /// as `Exact`, but at the default bound it steepens the f = 6 pile by about 1.4° (a
+    /// reference lags its grain by up to δ, which resists slow creep like a small static
+    /// friction; `docs/dipole_update.md`): not the default.
     Bounded,
 }
 
@@ -86,7 +88,7 @@ impl DipoleUpdate {
 /// The default displacement bound δ of [`DipoleUpdate::Bounded`] (m): 5·10⁻⁴ of the paper's
 /// mean diameter of 0.8 mm. Measured in `docs/dipole_update.md`: the largest force error along
 /// flowing piles at f = 6 and 25 is more than ten times below that of the multiple-time-step
-/// mode with k = 10.
+/// mode with k = 10; the angle of repose at f = 6 is nevertheless about 1.4° steeper.
 pub const DEFAULT_DIPOLE_DISPLACEMENT_BOUND: f64 = 4e-7;
 
 /// The paper's three sets of simulations.
@@ -162,8 +164,8 @@ pub struct Config {
     /// evaluated every step. It divides the cost of the dipoles by about k; how far k can go
     /// without changing a pile's statistics is measured in `docs/multiple_time_step.md`.
     pub magnetic_refresh_interval: u64,
-    /// How the dipole forces follow the grains: [`DipoleUpdate::Bounded`] (the default) or
-    /// [`DipoleUpdate::Exact`]. The bounded mode needs `magnetic_refresh_interval` = 1.
+    /// How the dipole forces follow the grains: [`DipoleUpdate::Exact`] (the default, the
+    /// paper's model) or [`DipoleUpdate::Bounded`], which needs `magnetic_refresh_interval` = 1.
     pub dipole_update: DipoleUpdate,
     /// Displacement bound δ (m, ≥ 0) of [`DipoleUpdate::Bounded`]: every pair force is the
     /// paper's Eq. (1) at positions within δ of the current ones. Default
@@ -243,7 +245,7 @@ impl Default for Config {
             side_wall_fraction: 0.0,
             max_speed: 50.0,
             magnetic_refresh_interval: 1,
-            dipole_update: DipoleUpdate::Bounded,
+            dipole_update: DipoleUpdate::Exact,
             dipole_displacement_bound: DEFAULT_DIPOLE_DISPLACEMENT_BOUND,
         }
     }
@@ -422,7 +424,7 @@ impl Config {
                 "steps; magnetic forces every k steps (1: the paper's model)"
             }
             "dipole_update" => {
-                "bounded (pair forces at positions within the bound) | exact (every pair every step)"
+                "exact (every pair every step) | bounded (pair forces at positions within the bound)"
             }
             "dipole_displacement_bound" => {
                 "m; bounded mode: largest distance of a pair force's positions from the current ones"
@@ -549,17 +551,12 @@ impl Config {
     /// `magpile run --list-params` reads back as the defaults): a run's file gives back its
     /// configuration to the bit. A name the text does not give keeps its default, so a file
     /// written before a parameter existed reads as that parameter's default (e.g.
-    /// `magnetic_refresh_interval = 1`, every step). Two names are the exception, because
-    /// their default changed: every `config.txt` ever written names `removal` (default changed
-    /// in 0.2.0), and a text without `dipole_update` was written before it existed (0.3.0),
-    /// when every run was in the exact mode, so it reads as `dipole_update = exact`. Fails on
+    /// `magnetic_refresh_interval = 1`, every step, and `dipole_update = exact`). Every
+    /// `config.txt` ever written names `removal`, whose default changed in 0.2.0. Fails on
     /// a line without ` = `, a repeated name, or what [`Config::set_parameter`] refuses; the
     /// message gives the line.
     pub fn from_parameter_text(text: &str) -> Result<Config> {
-        let mut c = Config {
-            dipole_update: DipoleUpdate::Exact,
-            ..Config::default()
-        };
+        let mut c = Config::default();
         let mut seen: Vec<&str> = Vec::new();
         for (n, line) in text.lines().enumerate() {
             // `#` starts a comment, also after a setting (no value contains one).
@@ -1033,7 +1030,9 @@ mod tests {
             side_wall_fraction: 0.04 + 1e-3 * third,
             max_speed: 50.0 + third,
             magnetic_refresh_interval: 7,
-            dipole_update: DipoleUpdate::Exact,
+            // (With k = 7 not a valid configuration, which the text form does not check;
+            // the checkpoint's form below does, and takes the two fields one at a time.)
+            dipole_update: DipoleUpdate::Bounded,
             dipole_displacement_bound: 3e-7 * third,
         };
         let defaults = Config::default().parameters();
@@ -1057,11 +1056,22 @@ mod tests {
             assert_eq!(Config::from_parameter_text(&text).unwrap(), p);
         }
         // The checkpoint's binary form keeps every field too.
-        let mut w = crate::checkpoint::Writer::default();
-        c.save(&mut w);
-        let mut r = crate::checkpoint::Reader::new(&w.buf);
-        assert_eq!(Config::load(&mut r).unwrap(), c);
-        assert!(r.finished());
+        for c in [
+            Config {
+                dipole_update: DipoleUpdate::Exact,
+                ..c.clone()
+            },
+            Config {
+                magnetic_refresh_interval: 1,
+                ..c.clone()
+            },
+        ] {
+            let mut w = crate::checkpoint::Writer::default();
+            c.save(&mut w);
+            let mut r = crate::checkpoint::Reader::new(&w.buf);
+            assert_eq!(Config::load(&mut r).unwrap(), c);
+            assert!(r.finished());
+        }
         // Every name once.
         let mut names: Vec<&str> = c.parameters().iter().map(|(k, _)| *k).collect();
         let n = names.len();

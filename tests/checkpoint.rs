@@ -44,11 +44,11 @@ fn resumed_runs_are_bit_identical() {
             dipole_update: magpile::DipoleUpdate::Exact,
             ..Config::paper(PaperSet::A, 10.0)
         },
-        // The exact dipole update (the bounded one, the default, is in the configs above).
+        // The bounded dipole update: its references, sums and layout are restored.
         Config {
             insertion_interval: 400,
             bottom_length_diameters: 12.0,
-            dipole_update: magpile::DipoleUpdate::Exact,
+            dipole_update: magpile::DipoleUpdate::Bounded,
             ..Config::paper(PaperSet::A, 10.0)
         },
         Config {

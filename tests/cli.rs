@@ -909,37 +909,44 @@ fn a_killed_run_resumes_from_its_checkpoint_bit_identically() {
 /// library's fma, takes a few seconds).
 #[test]
 fn every_instruction_set_gives_the_same_trajectory() {
-    let mut finals = Vec::new();
-    for simd in ["default", "avx2", "scalar"] {
-        let dir = tmp(&format!("simd-{simd}"));
-        let mut cmd = magpile();
-        if simd != "default" {
-            cmd.env("MAGPILE_SIMD", simd);
+    for update in ["exact", "bounded"] {
+        let mut finals = Vec::new();
+        for simd in ["default", "avx2", "scalar"] {
+            let dir = tmp(&format!("simd-{update}-{simd}"));
+            let mut cmd = magpile();
+            if simd != "default" {
+                cmd.env("MAGPILE_SIMD", simd);
+            }
+            let out = cmd
+                .args([
+                    "run",
+                    "--f",
+                    "6",
+                    "--insertions",
+                    "60",
+                    "--seed",
+                    "3",
+                    "--quiet",
+                ])
+                .args(["--param", "bottom_length_diameters=20", "--param"])
+                .arg(format!("dipole_update={update}"))
+                .arg("--out")
+                .arg(&dir)
+                .output()
+                .unwrap();
+            assert_ok(&out);
+            finals.push(std::fs::read_to_string(dir.join("final.txt")).unwrap());
         }
-        let out = cmd
-            .args([
-                "run",
-                "--f",
-                "6",
-                "--insertions",
-                "60",
-                "--seed",
-                "3",
-                "--quiet",
-            ])
-            .args(["--param", "bottom_length_diameters=20", "--out"])
-            .arg(&dir)
-            .output()
-            .unwrap();
-        assert_ok(&out);
-        finals.push(std::fs::read_to_string(dir.join("final.txt")).unwrap());
+        assert!(finals[0].lines().count() > 20);
+        assert_eq!(
+            finals[0], finals[1],
+            "{update}: AVX2 differs from the default path"
+        );
+        assert_eq!(
+            finals[0], finals[2],
+            "{update}: the scalar path differs from the default path"
+        );
     }
-    assert!(finals[0].lines().count() > 20);
-    assert_eq!(finals[0], finals[1], "AVX2 differs from the default path");
-    assert_eq!(
-        finals[0], finals[2],
-        "the scalar path differs from the default path"
-    );
 }
 
 /// One process per run directory: a live process's `lock` refuses a second run (exit 2, the
@@ -1133,8 +1140,8 @@ fn bench_prints_one_json_object() {
     // ≈ 52 pairs per grain within the 6.25 D̄ cutoff in that pile.
     let pairs = num("dipole_pairs_per_grain");
     assert!((30.0..80.0).contains(&pairs), "{text}");
-    // The engine's default dipole update and its default bound (m).
-    assert_eq!(string("dipole_update"), "bounded");
+    // The engine's default dipole update and the bounded update's default bound (m).
+    assert_eq!(string("dipole_update"), "exact");
     assert_eq!(
         num("dipole_displacement_bound"),
         magpile::config::DEFAULT_DIPOLE_DISPLACEMENT_BOUND

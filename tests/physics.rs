@@ -448,7 +448,7 @@ fn binary_collisions_and_two_dipole_forces_are_unchanged_by_multiple_time_steps(
     }
 }
 
-/// The bounded dipole update along a flowing pile: a short bottom (12 D̄) fed every 500 steps
+/// The bounded dipole update (its default bound) along a flowing pile: a short bottom (12 D̄) fed every 500 steps
 /// for 10⁶ steps, so that avalanches run off its end all along (grains added, frozen and
 /// removed, the layout rebuilt, references moved). Every 20 000 steps, halfway between two
 /// insertions (an insertion makes the next step evaluate every sum afresh): each grain's
@@ -460,9 +460,9 @@ fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
         bottom_length_diameters: 12.0,
         insertion_interval: 500,
         insertion_count: 10_000,
+        dipole_update: DipoleUpdate::Bounded,
         ..Config::paper(magpile::PaperSet::A, 6.0)
     };
-    assert_eq!(cfg.dipole_update, DipoleUpdate::Bounded, "the default mode");
     let bound = cfg.dipole_displacement_bound;
     let cutoff = cfg.magnetic_cutoff();
     let m = magpile::interactions::dipole::magnetization_from_force_ratio(

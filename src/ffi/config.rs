@@ -23,10 +23,12 @@ pub const MAGPILE_REMOVAL_BEYOND_CUTOFF: i32 = 1;
 /// bottom's level (y < 0): a grain passing x = L above the corner stays until it has fallen off
 /// the end. Why this is the default: `magpile::Removal` (Rust docs) and `runs/README.md`.
 pub const MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM: i32 = 2;
-/// Dipole update `exact`: every pair within the cutoff at the current positions, every step.
+/// Dipole update `exact` (the default): every pair within the cutoff at the current positions,
+/// every step (the paper's model).
 pub const MAGPILE_DIPOLE_UPDATE_EXACT: i32 = 0;
-/// Dipole update `bounded` (the default): every pair force evaluated at positions within
-/// `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther.
+/// Dipole update `bounded`: every pair force evaluated at positions within
+/// `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther;
+/// about twice as fast, but it steepens the f = 6 pile by about 1.4° at the default bound.
 pub const MAGPILE_DIPOLE_UPDATE_BOUNDED: i32 = 1;
 /// The paper's set (a): fired insertion, no side walls.
 pub const MAGPILE_SET_A: i32 = 0;
@@ -124,7 +126,7 @@ pub struct magpile_config {
     /// evaluated from the grains' current ones (≥ 0, at most 0.1 mean diameters; default
     /// 4e-7, i.e. 5e-4 mean diameters). Ignored in the exact mode.
     pub dipole_displacement_bound: f64,
-    /// `MAGPILE_DIPOLE_UPDATE_BOUNDED` (the default) or `MAGPILE_DIPOLE_UPDATE_EXACT`; the
+    /// `MAGPILE_DIPOLE_UPDATE_EXACT` (the default) or `MAGPILE_DIPOLE_UPDATE_BOUNDED`; the
     /// bounded mode needs `magnetic_refresh_interval` = 1.
     pub dipole_update: i32,
     /// Must be 0 (keeps the struct free of padding; room for a later field).
