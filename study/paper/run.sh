@@ -1,6 +1,6 @@
 #!/bin/sh
-# The paper's whole study in the paper's model (the default bounded dipole update, δ = 5e-4 D̄;
-# docs/dipole_update.md): set (a), then (b), then (c), three seeds per point, 12 000
+# The paper's whole study in the paper's model (the default, exact dipole update, every pair
+# every step): set (a), then (b), then (c), three seeds per point, 12 000
 # insertions each, into study/paper/runs (names f<F>_set<S>_seed<N>). Every sweep skips the
 # finished runs, resumes stopped ones from their checkpoints and leaves runs that another
 # process is making, so two copies of this script (one per core) share the work:
