@@ -3,5 +3,5 @@
 
 int main() {
     magpile_config c;
-    return magpile_config_default(&c) == MAGPILE_OK ? 0 : 1;
+    return magpile_config_default(&c, sizeof c) == MAGPILE_OK ? 0 : 1;
 }

@@ -34,10 +34,10 @@ int main(void) {
     CHECK(strcmp(magpile_status_string(12345), "unknown status code") == 0);
 
     magpile_config def;
-    OK(magpile_config_default(&def));
+    OK(magpile_config_default(&def, sizeof def));
     CHECK(def.struct_size == sizeof(magpile_config));
     CHECK(def.time_step == 5e-6 && def.insertion_interval == 3000 && def.insertion_count == 12000);
-    CHECK(def.calibrate_damping == 1 && def.damping_constant > 0.0);
+    CHECK(def.calibrate_damping == 1 && def.damping_constant == 0.0); /* unused: 0 */
 
     /* Every invalid input is refused with a message naming it. */
     magpile_config c = def;
@@ -57,7 +57,10 @@ int main(void) {
     c.density = INFINITY;
     refused_config("density", c);
     c = def;
-    c.struct_size = 8;
+    c.struct_size = 12; /* no header has it: not a multiple of 8 */
+    refused_config("struct_size", c);
+    c = def;
+    c.struct_size = 0;
     refused_config("struct_size", c);
     c = def;
     c.bottom_mode = 7;
@@ -69,8 +72,8 @@ int main(void) {
     c = def;
     c.magnetic_refresh_interval = 0;
     refused_config("magnetic_refresh_interval", c);
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(5, 0.0, &c));
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(MAGPILE_SET_A, -3.0, &c));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(5, 0.0, &c, sizeof c));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_config_paper(MAGPILE_SET_A, -3.0, &c, sizeof c));
 
     /* NULL pointers. */
     magpile_sim *sim = NULL;
@@ -78,7 +81,7 @@ int main(void) {
     FAILS_WITH(MAGPILE_NULL_POINTER, magpile_sim_create(&def, NULL));
     FAILS_WITH(MAGPILE_NULL_POINTER, magpile_sim_step(NULL, 10));
     last_error_contains("sim");
-    FAILS_WITH(MAGPILE_NULL_POINTER, magpile_config_default(NULL));
+    FAILS_WITH(MAGPILE_NULL_POINTER, magpile_config_default(NULL, sizeof(magpile_config)));
     magpile_sim_free(NULL); /* harmless */
 
     /* The last-error buffer: full length returned, truncated copy NUL-terminated. */
@@ -88,7 +91,7 @@ int main(void) {
     CHECK(tiny[3] == '\0' && strlen(tiny) == 3);
 
     /* A valid world and its particles. */
-    OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c));
+    OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c, sizeof c));
     OK(magpile_sim_create(&c, &sim));
     uint64_t id = 99;
     FAILS_WITH(MAGPILE_OUTSIDE_BOX, magpile_sim_add_particle(sim, 0.0, 0.01, 0, 0, 0, 0.8e-3, &id));
@@ -133,7 +136,7 @@ int main(void) {
     magpile_sim_free(sim);
 
     /* Instability: dt far too large for the contact; reported, then steps refused. */
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.time_step = 1e-4;
     OK(magpile_sim_create(&c, &sim));
     OK(magpile_sim_add_particle(sim, 0.0, 0.0, 2.0, 0.0, 0.0, 0.8e-3, NULL));

@@ -60,7 +60,7 @@ static outcome collide(magpile_config c, double v, int wall, double vt) {
 
 int main(void) {
     magpile_config elastic;
-    OK(magpile_config_empty(&elastic));
+    OK(magpile_config_empty(&elastic, sizeof elastic));
     elastic.calibrate_damping = 0;
     elastic.damping_constant = 0.0;
     elastic.friction_particle = 0.0;
@@ -84,7 +84,7 @@ int main(void) {
     /* Default damping: restitution 0.86 at 0.5 m/s (leap-frog at 25 steps per contact
      * measured 0.8587 against the RK4-calibrated 0.86; 0.005 bounds it), falling with speed. */
     magpile_config damped;
-    OK(magpile_config_empty(&damped));
+    OK(magpile_config_empty(&damped, sizeof damped));
     CHECK_CLOSE(collide(damped, 0.5, 0, 0).restitution, 0.86, 0.005);
     double last = 1.0;
     for (int i = 0; i < 5; i++) {
@@ -92,14 +92,19 @@ int main(void) {
         CHECK(e < last);
         last = e;
     }
-    /* The calibration function returns the A the library uses by default. */
-    double a;
+    /* The calibration function returns the A the library uses by default (the config holds
+     * 0 while calibrate_damping is 1: the simulation tells the A in use). */
+    double a, a_used;
+    magpile_sim *probe = NULL;
+    OK(magpile_sim_create(&damped, &probe));
+    OK(magpile_sim_get_damping_constant(probe, &a_used));
+    magpile_sim_free(probe);
     OK(magpile_damping_for_restitution(0.86, 0.5, D, 7500, 1.5e7, 0.3, &a));
-    CHECK_CLOSE(a, damped.damping_constant, 1e-12 * a);
+    CHECK_CLOSE(a, a_used, 1e-12 * a);
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
                magpile_damping_for_restitution(1.5, 0.5, D, 7500, 1.5e7, 0.3, &a));
     double e_check;
-    OK(magpile_restitution(4.0 / 3.0 * e_star * sqrt(D / 4), m / 2, damped.damping_constant, 0.5,
+    OK(magpile_restitution(4.0 / 3.0 * e_star * sqrt(D / 4), m / 2, a_used, 0.5,
                            &e_check));
     CHECK_CLOSE(e_check, 0.86, 1e-6);
 

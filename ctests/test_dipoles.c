@@ -9,7 +9,7 @@ static void pair_force(double f, double x2, double y2, double out[4], double om[
     magpile_config c;
     magpile_sim *sim;
     size_t needed;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.force_ratio = f;
     OK(magpile_sim_create(&c, &sim));
     OK(magpile_sim_add_particle(sim, 0, 0, 0, 0, 0, D, NULL));
@@ -24,7 +24,7 @@ static double magnetic_energy(double f, double x2, double y2) {
     magpile_config c;
     magpile_sim *sim;
     magpile_energies e;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.force_ratio = f;
     OK(magpile_sim_create(&c, &sim));
     OK(magpile_sim_add_particle(sim, 0, 0, 0, 0, 0, D, NULL));
@@ -66,7 +66,7 @@ int main(void) {
      * is applied with opposite signs, so total momentum changes by rounding only (< 1e-10). */
     magpile_config c;
     magpile_sim *sim;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.force_ratio = 6.0;
     OK(magpile_sim_create(&c, &sim));
     double p0x = 0, p0y = 0, pscale = 0;
@@ -98,7 +98,7 @@ int main(void) {
 
     /* Sticky bottom: a grain that touches it freezes and never moves by a single bit, even when
      * another grain lands on it. */
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.gravity = 9.8;
     c.bottom_mode = MAGPILE_BOTTOM_STICKY;
     OK(magpile_sim_create(&c, &sim));

@@ -184,14 +184,14 @@ int main(void) {
     /* --- a simulation measuring itself: a 20 D bottom at f = 0 --- */
     magpile_config c;
     magpile_sim *sim;
-    OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c));
+    OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c, sizeof c));
     c.bottom_length_diameters = 20.0;
     c.insertion_count = 300;
     OK(magpile_sim_create(&c, &sim));
     magpile_analysis_summary sum;
     FAILS_WITH(MAGPILE_NO_DATA, magpile_sim_get_analysis(sim, &sum));
     magpile_analysis_options ao;
-    OK(magpile_analysis_options_default(&ao));
+    OK(magpile_analysis_options_default(&ao, sizeof ao));
     CHECK(ao.sample_interval == 500 && ao.gap_threshold_steps == 3000 && ao.use_paper_alpha == 1);
     OK(magpile_sim_enable_analysis(sim, &ao));
     OK(magpile_sim_step(sim, 300 * 3000));

@@ -62,7 +62,7 @@ void check(bool c, const char *what) {
 int main() {
     try {
         magpile_config c;
-        ok(magpile_config_paper(MAGPILE_SET_A, 2.0, &c), "config");
+        ok(magpile_config_paper(MAGPILE_SET_A, 2.0, &c, sizeof c), "config");
         check(c.removal == MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM, "the default removal rule");
         c.bottom_length_diameters = 10.0;
         c.insertion_count = 150;

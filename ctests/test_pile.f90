@@ -23,11 +23,11 @@ program test_pile
 
   failures = 0
   call check(magpile_library_version_number() == MAGPILE_VERSION_NUMBER, "header and library versions agree")
-  call ok(magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg))
+  call ok(magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg, c_sizeof(cfg)))
   cfg%bottom_length_diameters = 6.0_c_double
   cfg%insertion_count = 120
   call ok(magpile_simulation_create(cfg, sim))
-  call ok(magpile_analysis_options_default(aopts))
+  call ok(magpile_analysis_options_default(aopts, c_sizeof(aopts)))
   call ok(magpile_sim_enable_analysis(sim%handle, aopts))
 
   ! Bad input: a clear code and message, nothing else happens.

@@ -26,7 +26,7 @@ int main(int argc, char **argv) {
         return 1;
     }
     magpile_config cfg;
-    magpile_status s = magpile_config_paper(MAGPILE_SET_A, f, &cfg);
+    magpile_status s = magpile_config_paper(MAGPILE_SET_A, f, &cfg, sizeof cfg);
     if (s != MAGPILE_OK) return fail(s, "config");
     cfg.insertion_count = insertions;
     magpile_sim *sim = NULL;

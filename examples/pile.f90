@@ -21,7 +21,7 @@ program pile
     call get_command_argument(1, arg)
     read (arg, *) insertions
   end if
-  if (magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg) /= MAGPILE_OK) stop 1
+  if (magpile_config_paper(MAGPILE_SET_A, 6.0_c_double, cfg, c_sizeof(cfg)) /= MAGPILE_OK) stop 1
   cfg%insertion_count = insertions
   if (magpile_simulation_create(cfg, sim) /= MAGPILE_OK) then
     print *, "create failed: ", magpile_last_error()

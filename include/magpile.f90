@@ -41,6 +41,7 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_SET_C = 2
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_EXACT = 0
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_BOUNDED = 1
+  integer(c_int32_t), parameter :: MAGPILE_DOMAIN_DIAMETERS = 10000
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 3
@@ -190,21 +191,25 @@ module magpile
   end type magpile_simulation
 
   interface
-    function magpile_config_default(config) bind(c, name="magpile_config_default")
-      import :: c_int32_t, magpile_config
+    ! size: c_sizeof(config), the size of this module's magpile_config (the ABI rule).
+    function magpile_config_default(config, size) bind(c, name="magpile_config_default")
+      import :: c_int32_t, c_size_t, magpile_config
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_default
     end function
-    function magpile_config_paper(set, force_ratio, config) bind(c, name="magpile_config_paper")
-      import :: c_int32_t, c_double, magpile_config
+    function magpile_config_paper(set, force_ratio, config, size) bind(c, name="magpile_config_paper")
+      import :: c_int32_t, c_double, c_size_t, magpile_config
       integer(c_int32_t), value :: set
       real(c_double), value :: force_ratio
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_paper
     end function
-    function magpile_config_empty(config) bind(c, name="magpile_config_empty")
-      import :: c_int32_t, magpile_config
+    function magpile_config_empty(config, size) bind(c, name="magpile_config_empty")
+      import :: c_int32_t, c_size_t, magpile_config
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_empty
     end function
     function magpile_sim_create(config, sim) bind(c, name="magpile_sim_create")
@@ -237,10 +242,11 @@ module magpile
       real(c_double), value :: f
       integer(c_int32_t) :: magpile_sim_set_force_ratio
     end function
-    function magpile_sim_get_config(sim, config) bind(c, name="magpile_sim_get_config")
-      import :: c_int32_t, c_ptr, magpile_config
+    function magpile_sim_get_config(sim, config, size) bind(c, name="magpile_sim_get_config")
+      import :: c_int32_t, c_ptr, c_size_t, magpile_config
       type(c_ptr), value :: sim
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_sim_get_config
     end function
     function magpile_sim_get_time(sim, out) bind(c, name="magpile_sim_get_time")
@@ -408,9 +414,11 @@ module magpile
       integer(c_int32_t) :: magpile_restitution
     end function
     ! --- measurement ---
-    function magpile_analysis_options_default(options) bind(c, name="magpile_analysis_options_default")
-      import :: c_int32_t, magpile_analysis_options
+    function magpile_analysis_options_default(options, size) &
+        bind(c, name="magpile_analysis_options_default")
+      import :: c_int32_t, c_size_t, magpile_analysis_options
       type(magpile_analysis_options), intent(out) :: options
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_analysis_options_default
     end function
     function magpile_sim_enable_analysis(sim, options) bind(c, name="magpile_sim_enable_analysis")

@@ -130,6 +130,14 @@
 #define MAGPILE_WALL_BOTTOM (UINT64_MAX - 1)
 
 /**
+ * Half-width of the domain, in mean diameters: a grain is placed only with |x| and |y| at
+ * most this many mean diameters (8 m for the paper's grains) from the origin, where the
+ * left wall meets the bottom. (A grain far from all others, say at y = 1e20 m, would make
+ * the magnetic pair search's strips as tall as the whole system.)
+ */
+#define MAGPILE_DOMAIN_DIAMETERS 10000
+
+/**
  * Major version of this header (must agree with `magpile_version_number()` at run time).
  */
 #define MAGPILE_VERSION_MAJOR 0
@@ -162,14 +170,16 @@ typedef struct magpile_sim magpile_sim;
 typedef int32_t magpile_status;
 
 /**
- * Every model parameter, SI units. Fill it with `magpile_config_default` (or `_paper`,
- * `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only appended;
- * `struct_size` (set by the defaults functions) lets the library detect a program compiled
- * against a different header.
+ * Every model parameter, SI units. Fill it with `magpile_config_default(&c, sizeof c)` (or
+ * `_paper`, `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only
+ * appended. ABI rule: the library reads and writes only the caller's `struct_size` bytes; a
+ * shorter struct (an older header) gets the defaults for the fields it lacks, a longer one (a
+ * newer header) is accepted only if its bytes beyond the library's fields are zero.
  */
 typedef struct magpile_config {
     /**
-     * `sizeof(magpile_config)`, set by the defaults functions (bytes).
+     * `sizeof(magpile_config)` of the caller's header (bytes), set by the defaults functions
+     * from their `size` argument.
      */
     uint64_t struct_size;
     /**
@@ -213,7 +223,8 @@ typedef struct magpile_config {
      */
     double wall_poisson_ratio;
     /**
-     * Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0.
+     * Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0, and must
+     * be 0 (the defaults' value) when it is 1.
      */
     double damping_constant;
     /**
@@ -290,7 +301,8 @@ typedef struct magpile_config {
      */
     int32_t diameter_draws;
     /**
-     * 1: A is calibrated from `restitution` at `restitution_speed`; 0: `damping_constant` is used.
+     * 1 (the defaults): A is calibrated from `restitution` at `restitution_speed` and
+     * `damping_constant` must be 0; 0: `damping_constant` is used.
      */
     int32_t calibrate_damping;
     /**
@@ -698,39 +710,49 @@ extern "C" {
 #endif // __cplusplus
 
 /**
- * Fills `*config` with the paper's set (a) at f = 0 (the defaults).
+ * Fills `*config` with the paper's set (a) at f = 0 (the defaults). `size` is
+ * `sizeof(magpile_config)` of the caller's header: exactly that many bytes are written (the
+ * library's fields up to it, zeros beyond them) and it is stored in `struct_size`.
  *
  * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * `config` must be NULL or point to `size` writable bytes.
  */
-magpile_status magpile_config_default(struct magpile_config *config);
+magpile_status magpile_config_default(struct magpile_config *config, size_t size);
 
 /**
- * Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`.
+ * Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`;
+ * `size` as for `magpile_config_default`.
  *
  * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * `config` must be NULL or point to `size` writable bytes.
  */
-magpile_status magpile_config_paper(int32_t set, double force_ratio, struct magpile_config *config);
+magpile_status magpile_config_paper(int32_t set,
+                                    double force_ratio,
+                                    struct magpile_config *config,
+                                    size_t size);
 
 /**
  * Fills `*config` for an empty world: no walls, no bottom, no gravity, no insertion, no
  * removal; materials and friction as in the paper, f = 0. Add grains with
- * `magpile_sim_add_particle` and switch on what the experiment needs.
+ * `magpile_sim_add_particle` and switch on what the experiment needs. `size` as for
+ * `magpile_config_default`.
  *
  * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * `config` must be NULL or point to `size` writable bytes.
  */
-magpile_status magpile_config_empty(struct magpile_config *config);
+magpile_status magpile_config_empty(struct magpile_config *config, size_t size);
 
 /**
  * Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
- * alpha = D̄², GENERAL mode.
+ * alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
+ * header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
+ * at `magpile_config`).
  *
  * # Safety
- * `options` NULL or writable.
+ * `options` NULL or valid for `size` bytes.
  */
-magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options);
+magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options,
+                                                size_t size);
 
 /**
  * Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
@@ -738,8 +760,10 @@ magpile_status magpile_analysis_options_default(struct magpile_analysis_options 
  * event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
  * too). Calling it again restarts the analysis.
  *
+ * Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
+ *
  * # Safety
- * `sim` a live handle or NULL; `options` NULL or a valid struct.
+ * `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
  */
 magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
                                            const struct magpile_analysis_options *options);
@@ -932,9 +956,11 @@ magpile_status magpile_surface_analyze(const double *xyr,
 
 /**
  * Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
+ * Exactly `config->struct_size` bytes are read (the ABI rule at `magpile_config`).
  *
  * # Safety
- * `config` must be NULL or point to a `magpile_config`; `out` NULL or writable.
+ * `config` must be NULL or point to a `magpile_config` of `struct_size` bytes; `out` NULL or
+ * writable.
  */
 magpile_status magpile_sim_create(const struct magpile_config *config, struct magpile_sim **out);
 
@@ -949,7 +975,8 @@ void magpile_sim_free(struct magpile_sim *sim);
 /**
  * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
  * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
- * inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
+ * inside a wall, touching the bottom or outside the domain (|x| or |y| beyond
+ * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain.
  *
  * # Safety
  * `sim` a live handle or NULL; `id` NULL or writable.
@@ -965,7 +992,9 @@ magpile_status magpile_sim_add_particle(struct magpile_sim *sim,
 
 /**
  * Advances `steps` time steps. On instability the simulation stops at the offending step,
- * returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps.
+ * returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps, also 0
+ * steps (so does a poisoned simulation, with `MAGPILE_POISONED`). A `steps` that would
+ * carry the step counter past `UINT64_MAX` is refused (`MAGPILE_INVALID_ARGUMENT`).
  *
  * # Safety
  * `sim` a live handle or NULL.
@@ -981,12 +1010,16 @@ magpile_status magpile_sim_step(struct magpile_sim *sim, uint64_t steps);
 magpile_status magpile_sim_set_force_ratio(struct magpile_sim *sim, double force_ratio);
 
 /**
- * Writes the configuration in use (with the damping constant actually used) to `*config`.
+ * Writes the configuration in use to `*config`, `size` bytes as for `magpile_config_default`.
+ * The damping constant is the one in use, explicit: `calibrate_damping` = 0 and
+ * `damping_constant` = A (calibrated or not), so the struct re-creates the same simulation.
  *
  * # Safety
- * `sim` a live handle or NULL; `config` NULL or writable.
+ * `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
  */
-magpile_status magpile_sim_get_config(struct magpile_sim *sim, struct magpile_config *config);
+magpile_status magpile_sim_get_config(struct magpile_sim *sim,
+                                      struct magpile_config *config,
+                                      size_t size);
 
 /**
  * Simulated time (s).

@@ -666,9 +666,13 @@ impl Config {
             return Err(Error::InvalidArgument("diameter_draws must be >= 1".into()));
         }
         require_positive("youngs_modulus", self.youngs_modulus)?;
-        require_range("poisson_ratio", self.poisson_ratio, -1.0, 0.5)?;
-        require_positive("wall_youngs_modulus", self.wall_youngs_modulus)?;
-        require_range("wall_poisson_ratio", self.wall_poisson_ratio, -1.0, 0.5)?;
+        require_poisson_ratio("poisson_ratio", self.poisson_ratio)?;
+        // A rigid wall: wall_youngs_modulus = +inf, the grain takes all the deformation
+        // (1/E* = (1 − ν²)/E of the grain alone).
+        if self.wall_youngs_modulus != f64::INFINITY {
+            require_positive("wall_youngs_modulus", self.wall_youngs_modulus)?;
+        }
+        require_poisson_ratio("wall_poisson_ratio", self.wall_poisson_ratio)?;
         if let Some(a) = self.damping_constant {
             require_non_negative("damping_constant", a)?;
         } else {
@@ -738,6 +742,17 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// A Poisson ratio in (−1, 0.5]: at −1 the effective modulus E/(1 − ν²) is infinite.
+fn require_poisson_ratio(name: &str, v: f64) -> Result<()> {
+    require_range(name, v, -1.0, 0.5)?;
+    if v <= -1.0 {
+        return Err(Error::InvalidArgument(format!(
+            "{name} must be > -1 (at -1 the effective modulus is infinite), got {v}"
+        )));
+    }
+    Ok(())
 }
 
 impl Config {

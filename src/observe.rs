@@ -163,7 +163,16 @@ impl PileObserver {
     /// world's own clock (so the sampling grid does not depend on how calls are chunked).
     /// Outflow events stay in the world's queue (take them with [`World::take_outflow`]).
     pub fn advance(&mut self, world: &mut World, steps: u64) -> Result<()> {
-        let end = world.step_count() + steps;
+        // A failed world refuses every step request, also 0 steps.
+        if let Some(e) = world.failure() {
+            return Err(e.clone());
+        }
+        let end = world.step_count().checked_add(steps).ok_or_else(|| {
+            Error::InvalidArgument(format!(
+                "steps = {steps} would carry the step counter ({}) past u64::MAX",
+                world.step_count()
+            ))
+        })?;
         while world.step_count() < end {
             let interval = self.options.sample_interval;
             let next = (world.step_count() / interval + 1) * interval;

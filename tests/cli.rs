@@ -1233,3 +1233,71 @@ fn bad_bench_input_exits_2() {
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+/// Issue #31, defect 2 (CLI): a dump whose `NUMBER OF ATOMS` is absurd (10^12, 2^64 − 1,
+/// beyond u64) is malformed input, exit 2 naming the line; it used to abort the process on
+/// the allocation (exit 134) or panic (exit 101).
+#[test]
+fn a_dump_announcing_absurdly_many_atoms_exits_2() {
+    let dir = tmp("huge_dump");
+    for count in [
+        "1000000000000",
+        "18446744073709551615",
+        "18446744073709551616",
+    ] {
+        let dump = format!(
+            "ITEM: TIMESTEP\n0\nITEM: NUMBER OF ATOMS\n{count}\nITEM: BOX BOUNDS pp pp pp\n\
+             0 1\n0 1\n0 1\nITEM: ATOMS id type x y z radius\n1 1 0.5 0.5 0 0.0004\n"
+        );
+        let f = dir.join("huge.lammpstrj");
+        std::fs::write(&f, dump).unwrap();
+        let out = magpile().arg("surface").arg(&f).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{count}: {err}");
+        assert!(err.contains(":4:"), "{count}: {err}");
+    }
+}
+
+/// Issue #31, defect 6: `magpile run --out DIR` on a folder holding a finished run's
+/// `summary.json` is refused (exit 2) and leaves every file of that run as it was, instead of
+/// starting over it (a run killed midway then left a folder mixing two runs that `magpile
+/// status` called done).
+#[test]
+fn run_refuses_a_folder_holding_a_finished_run() {
+    let dir = tmp("finished");
+    let run = |seed: &str| {
+        magpile()
+            .args([
+                "run",
+                "--set",
+                "b",
+                "--insertions",
+                "5",
+                "--interval",
+                "200",
+            ])
+            .args([
+                "--seed",
+                seed,
+                "--snapshot-every",
+                "500",
+                "--quiet",
+                "--out",
+            ])
+            .arg(&dir)
+            .output()
+            .unwrap()
+    };
+    assert_ok(&run("3"));
+    let before = files_without_timing(&dir);
+    let summary = std::fs::read(dir.join("summary.json")).unwrap();
+    let out = run("4");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("finished run"), "{err}");
+    assert_eq!(std::fs::read(dir.join("summary.json")).unwrap(), summary);
+    assert_eq!(files_without_timing(&dir), before);
+    let status = magpile().arg("status").arg(&dir).output().unwrap();
+    assert_ok(&status);
+    assert!(String::from_utf8_lossy(&status.stdout).contains("done"));
+}

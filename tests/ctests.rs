@@ -46,11 +46,11 @@ fn c_api_error_model() {
 
 /// The error paths of the C API under valgrind's memcheck: no invalid read or write, no leak
 /// (every handle freed, nothing the caller must free). Skipped with a message when valgrind is
-/// not installed (`.ci/run` installs it).
+/// not installed, unless `MAGPILE_REQUIRE_SANITIZERS` is set (`.ci/run` sets it and installs
+/// valgrind), where a missing valgrind is a failure.
 #[test]
 fn c_api_error_model_is_clean_under_valgrind() {
-    if Command::new("valgrind").arg("--version").output().is_err() {
-        eprintln!("valgrind not installed: skipping the memcheck leg");
+    if !valgrind_available() {
         return;
     }
     let exe = build_c(
@@ -59,6 +59,25 @@ fn c_api_error_model_is_clean_under_valgrind() {
         false,
         &["-std=c99", "-g"],
     );
+    let out = run_checked(valgrind(&exe), "test_api under valgrind");
+    assert!(out.contains("test_api: all checks passed"));
+}
+
+/// Whether valgrind can run; without it, a skip with a message, or a failure when
+/// `MAGPILE_REQUIRE_SANITIZERS` is set.
+fn valgrind_available() -> bool {
+    if Command::new("valgrind").arg("--version").output().is_ok() {
+        return true;
+    }
+    assert!(
+        std::env::var_os("MAGPILE_REQUIRE_SANITIZERS").is_none(),
+        "valgrind not installed but MAGPILE_REQUIRE_SANITIZERS is set: install valgrind"
+    );
+    eprintln!("valgrind not installed: skipping the memcheck leg");
+    false
+}
+
+fn valgrind(exe: &std::path::Path) -> Command {
     let mut cmd = Command::new("valgrind");
     cmd.args([
         "--error-exitcode=99",
@@ -66,9 +85,147 @@ fn c_api_error_model_is_clean_under_valgrind() {
         "--errors-for-leak-kinds=definite,indirect",
         "-q",
     ])
-    .arg(&exe);
-    let out = run_checked(cmd, "test_api under valgrind");
-    assert!(out.contains("test_api: all checks passed"));
+    .arg(exe);
+    cmd
+}
+
+/// Builds a C program with AddressSanitizer and UndefinedBehaviorSanitizer (the C side is
+/// instrumented; the library's copies of caller memory go through the intercepted memcpy),
+/// or returns None when the compiler cannot (a failure under `MAGPILE_REQUIRE_SANITIZERS`).
+fn build_sanitized(name: &str, sources: &[&str], extra: &[&str]) -> Option<std::path::PathBuf> {
+    let flags = [
+        "-fsanitize=address,undefined",
+        "-fno-sanitize-recover=all",
+        "-fno-omit-frame-pointer",
+        "-g",
+    ];
+    let probe = {
+        let tool = compiler(false);
+        let dir = out_dir().join("asan_probe");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("probe.c"), "int main(void) { return 0; }\n").unwrap();
+        let mut cmd = tool.to_command();
+        cmd.args(flags)
+            .arg(dir.join("probe.c"))
+            .arg("-o")
+            .arg(dir.join("probe"));
+        cmd.output().map(|o| o.status.success()).unwrap_or(false)
+    };
+    if !probe {
+        assert!(
+            std::env::var_os("MAGPILE_REQUIRE_SANITIZERS").is_none(),
+            "the C compiler cannot build with -fsanitize=address,undefined but \
+             MAGPILE_REQUIRE_SANITIZERS is set: install libasan/libubsan (gcc)"
+        );
+        eprintln!("no AddressSanitizer in the C compiler: skipping the ASan leg of {name}");
+        return None;
+    }
+    let mut all: Vec<&str> = extra.to_vec();
+    all.extend(flags);
+    Some(build_c(name, sources, false, &all))
+}
+
+/// Runs a sanitized program: any sanitizer report is fatal (non-zero exit) and is printed.
+fn run_sanitized(exe: &std::path::Path, args: &[&str]) -> String {
+    let mut cmd = Command::new(exe);
+    cmd.args(args)
+        // Leak checking needs ptrace, which containers often forbid; valgrind checks leaks.
+        .env(
+            "ASAN_OPTIONS",
+            "detect_leaks=0:abort_on_error=0:halt_on_error=1",
+        )
+        .env("UBSAN_OPTIONS", "print_stacktrace=1:halt_on_error=1");
+    run_checked(cmd, &exe.display().to_string())
+}
+
+/// Issue #31, defects 2, 3, 4, 5 and 7: each a section of `ctests/test_hardening.c`.
+#[test]
+fn c_api_hardening_defects() {
+    let exe = build_c(
+        "test_hardening",
+        &["ctests/test_hardening.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror"],
+    );
+    let out = run(&exe);
+    assert!(out.contains("test_hardening: all checks passed"), "{out}");
+    if valgrind_available() {
+        let exe = build_c(
+            "test_hardening_vg",
+            &["ctests/test_hardening.c"],
+            false,
+            &["-std=c99", "-g"],
+        );
+        let out = run_checked(valgrind(&exe), "test_hardening under valgrind");
+        assert!(out.contains("test_hardening: all checks passed"), "{out}");
+    }
+}
+
+/// A copy of today's header whose `magpile_config` lacks its last fields (from
+/// `dipole_displacement_bound` on) and whose `magpile_analysis_options` lacks its last two:
+/// what a program compiled against an older header sees.
+fn old_header_dir() -> std::path::PathBuf {
+    let h = std::fs::read_to_string(root().join("include/magpile.h")).unwrap();
+    let cut = |h: &str, open: &str, first_cut_field: &str, close: &str| -> String {
+        let start = h
+            .find(open)
+            .unwrap_or_else(|| panic!("{open} not in magpile.h"));
+        let field = start
+            + h[start..]
+                .find(first_cut_field)
+                .unwrap_or_else(|| panic!("{first_cut_field} not in {open}"));
+        // From the doc comment of that field to the end of the struct.
+        let from = h[..field].rfind("/**").unwrap();
+        let to = field + h[field..].find(close).unwrap();
+        format!("{}{}", &h[..from], &h[to..])
+    };
+    let h = cut(
+        &h,
+        "typedef struct magpile_config {",
+        "double dipole_displacement_bound;",
+        "} magpile_config;",
+    );
+    let h = cut(
+        &h,
+        "typedef struct magpile_analysis_options {",
+        "int32_t use_paper_alpha;",
+        "} magpile_analysis_options;",
+    );
+    let dir = out_dir().join("abi_old");
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("magpile_old.h"), h).unwrap();
+    dir
+}
+
+/// ABI evolution: a program built against an older, shorter header runs against this
+/// library cleanly, plainly, under valgrind and under ASan/UBSan; a struct from a newer
+/// header is accepted with zero extra bytes and refused otherwise.
+#[test]
+fn c_abi_skew_old_header_is_clean_under_valgrind_and_asan() {
+    let dir = old_header_dir();
+    let inc = format!("-I{}", dir.display());
+    let exe = build_c(
+        "test_abi_skew",
+        &["ctests/test_abi_skew.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror", "-g", &inc],
+    );
+    let out = run(&exe);
+    assert!(out.contains("test_abi_skew: all checks passed"), "{out}");
+    let full = std::fs::read_to_string(root().join("include/magpile.h")).unwrap();
+    assert!(
+        full.contains("double dipole_displacement_bound;"),
+        "the cut header must differ from the full one"
+    );
+    if valgrind_available() {
+        let out = run_checked(valgrind(&exe), "test_abi_skew under valgrind");
+        assert!(out.contains("test_abi_skew: all checks passed"), "{out}");
+    }
+    if let Some(asan) = build_sanitized("test_abi_skew_asan", &["ctests/test_abi_skew.c"], &[&inc])
+    {
+        let out = run_sanitized(&asan, &[]);
+        assert!(out.contains("test_abi_skew: all checks passed"), "{out}");
+    }
 }
 
 #[test]

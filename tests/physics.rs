@@ -556,7 +556,10 @@ fn the_bounded_dipole_update_stays_within_its_bound_along_a_flowing_pile() {
     // What the test is about happened: grains flowed off the end, references moved, the
     // forces erred (within the bound) and the sums were compared (not just evaluated afresh).
     assert!(w.outflow_total() > 500, "{} removed", w.outflow_total());
-    assert!(worst_ratio > 0.01, "the bound was never approached: {worst_ratio}");
+    assert!(
+        worst_ratio > 0.01,
+        "the bound was never approached: {worst_ratio}"
+    );
     assert!(compared >= 40, "{compared} of 50 drift comparisons");
     assert!(s.moved_references > 100_000);
 }

@@ -103,7 +103,7 @@ int main(int argc, char **argv) {
     const char *peer = argc > 3 ? argv[3] : "lammps-gs-rm100";
 
     magpile_analysis_options opts;
-    OK(magpile_analysis_options_default(&opts));
+    OK(magpile_analysis_options_default(&opts, sizeof opts));
     const uint64_t gap = opts.gap_threshold_steps; /* the paper's 3000 steps */
 
     /* The peer's draws: series (insertions, grains in the system) and outflow events. */
@@ -167,7 +167,7 @@ int main(int argc, char **argv) {
     static double mag_grains[MAXSEEDS][REF_MAX_ROWS];
     for (int s = 0; s < seeds; s++) {
         magpile_config c;
-        OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c));
+        OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c, sizeof c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         c.removal = MAGPILE_REMOVAL_BEYOND_CUTOFF;

@@ -19,7 +19,7 @@ typedef struct {
 
 static outcome collide(double v, int wall, double vt, int friction) {
     magpile_config c;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.left_wall = wall;
     if (!friction) c.friction_particle = c.friction_wall = 0.0;
     magpile_sim *sim;
@@ -183,7 +183,7 @@ int main(int argc, char **argv) {
 
     /* The damping constant LAMMPS was given is magpile's: the same ODE, solved twice. */
     magpile_config c;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     double a_ref = ref_param(dir, "collisions_lammps.txt", "A");
     CHECK_CLOSE(a_ref, c.damping_constant, 1e-6 * c.damping_constant);
 

@@ -31,7 +31,7 @@ int main(int argc, char **argv) {
            "tz lammps", "fx magpile", "fy magpile", "spin");
     for (int i = 0; i < r.rows; i++) {
         magpile_config c;
-        OK(magpile_config_empty(&c));
+        OK(magpile_config_empty(&c, sizeof c));
         c.force_ratio = 1.0;
         magpile_sim *sim;
         OK(magpile_sim_create(&c, &sim));

@@ -115,7 +115,7 @@ int main(int argc, char **argv) {
     double mq[MAXSEEDS][NQ];
     for (int s = 0; s < seeds; s++) {
         magpile_config c;
-        OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, force_ratio, &c));
+        OK(magpile_config_paper(set == 'a' ? MAGPILE_SET_A : MAGPILE_SET_B, force_ratio, &c, sizeof c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         /* The peers' scripts remove grains by the removal sentence read word for word (right

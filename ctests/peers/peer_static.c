@@ -75,7 +75,7 @@ static stats run_magpile(const peer_ref *init, double gamma_t, int *base) {
     static double x[MAXG], y[MAXG], r[MAXG], vx[MAXG], vy[MAXG];
     int n = init->rows;
     magpile_config c;
-    OK(magpile_config_empty(&c));
+    OK(magpile_config_empty(&c, sizeof c));
     c.gravity = 9.8;
     c.left_wall = 1;
     c.bottom_mode = MAGPILE_BOTTOM_STICKY;

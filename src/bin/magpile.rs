@@ -89,7 +89,8 @@ RUN OPTIONS
   --out DIR           write summary.json (last, when the run is complete), config.txt,
                       counts.csv, surface.csv, outflow.csv (appended as the run goes),
                       avalanches.csv, final.txt and pile.svg into DIR; DIR/lock holds the
-                      running process's id (a second run into DIR is refused, exit 2) and
+                      running process's id (a second run into DIR is refused, exit 2, and
+                      so is a DIR holding a finished run's summary.json) and
                       DIR/progress.txt its step and recent rate every 30 s (`magpile
                       status` reads them for the time left; removed when the run is
                       complete)
@@ -376,6 +377,15 @@ fn execute(opts: &RunOptions, print: bool) -> Result<(), Failure> {
         ..ObserverOptions::default()
     };
     if let Some(dir) = &opts.out {
+        // A finished run is never started over: its files would mix with the new run's, and
+        // a run killed midway would leave a folder that `magpile status` calls done.
+        if !opts.skip_finished && dir.join("summary.json").exists() {
+            return Err(Failure::Input(format!(
+                "{} holds a finished run (summary.json): choose another --out or delete the \
+                 folder",
+                dir.display()
+            )));
+        }
         std::fs::create_dir_all(dir)
             .map_err(|e| Failure::Run(format!("cannot create {}: {e}", dir.display())))?;
     }

@@ -35,14 +35,16 @@ pub const MAGPILE_SET_B: i32 = 1;
 /// The paper's set (c): fired insertion, 4 % side-wall friction.
 pub const MAGPILE_SET_C: i32 = 2;
 
-/// Every model parameter, SI units. Fill it with `magpile_config_default` (or `_paper`,
-/// `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only appended;
-/// `struct_size` (set by the defaults functions) lets the library detect a program compiled
-/// against a different header.
+/// Every model parameter, SI units. Fill it with `magpile_config_default(&c, sizeof c)` (or
+/// `_paper`, `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only
+/// appended. ABI rule: the library reads and writes only the caller's `struct_size` bytes; a
+/// shorter struct (an older header) gets the defaults for the fields it lacks, a longer one (a
+/// newer header) is accepted only if its bytes beyond the library's fields are zero.
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct magpile_config {
-    /// `sizeof(magpile_config)`, set by the defaults functions (bytes).
+    /// `sizeof(magpile_config)` of the caller's header (bytes), set by the defaults functions
+    /// from their `size` argument.
     pub struct_size: u64,
     /// Seed of the random generator (insertion positions and diameters).
     pub seed: u64,
@@ -64,7 +66,8 @@ pub struct magpile_config {
     pub wall_youngs_modulus: f64,
     /// Poisson ratio of the walls and bottom (dimensionless).
     pub wall_poisson_ratio: f64,
-    /// Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0.
+    /// Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0, and must
+    /// be 0 (the defaults' value) when it is 1.
     pub damping_constant: f64,
     /// Target restitution of a head-on collision of two mean grains (dimensionless); paper 0.86.
     pub restitution: f64,
@@ -103,7 +106,8 @@ pub struct magpile_config {
     pub insertion_interval: u64,
     /// Number of uniform draws averaged into a diameter; paper: 4.
     pub diameter_draws: i32,
-    /// 1: A is calibrated from `restitution` at `restitution_speed`; 0: `damping_constant` is used.
+    /// 1 (the defaults): A is calibrated from `restitution` at `restitution_speed` and
+    /// `damping_constant` must be 0; 0: `damping_constant` is used.
     pub calibrate_damping: i32,
     /// 1: frictional left wall at x = 0; 0: none.
     pub left_wall: i32,
@@ -153,7 +157,9 @@ impl magpile_config {
             poisson_ratio: c.poisson_ratio,
             wall_youngs_modulus: c.wall_youngs_modulus,
             wall_poisson_ratio: c.wall_poisson_ratio,
-            damping_constant: c.resolved_damping_constant().unwrap_or(0.0),
+            // Unused while calibrating: 0, so that a value the caller sets is not silently
+            // ignored (`to_config` refuses a non-zero one with calibrate_damping = 1).
+            damping_constant: c.damping_constant.unwrap_or(0.0),
             restitution: c.restitution,
             restitution_speed: c.restitution_speed,
             friction_particle: c.friction_particle,
@@ -199,14 +205,7 @@ impl magpile_config {
     }
 
     pub(crate) fn to_config(self) -> Result<Config, FfiError> {
-        let expected = std::mem::size_of::<magpile_config>() as u64;
-        if self.struct_size != expected {
-            return Err(FfiError::Invalid(format!(
-                "magpile_config.struct_size is {}, this library expects {expected}: fill the \
-                 struct with magpile_config_default() and compile against the matching magpile.h",
-                self.struct_size
-            )));
-        }
+        // The size was checked when the caller's struct was read (`read_config`).
         if self.reserved0 != 0 {
             return Err(FfiError::Invalid(format!(
                 "magpile_config.reserved0 must be 0, got {}",
@@ -232,6 +231,14 @@ impl magpile_config {
             wall_youngs_modulus: self.wall_youngs_modulus,
             wall_poisson_ratio: self.wall_poisson_ratio,
             damping_constant: if flag("calibrate_damping", self.calibrate_damping)? {
+                if self.damping_constant != 0.0 {
+                    return Err(FfiError::Invalid(format!(
+                        "damping_constant is {} s but calibrate_damping is 1, which calibrates A \
+                         from restitution and would ignore it: set calibrate_damping = 0 to use \
+                         this damping_constant, or leave damping_constant at 0",
+                        self.damping_constant
+                    )));
+                }
                 None
             } else {
                 Some(self.damping_constant)
@@ -300,18 +307,47 @@ impl magpile_config {
     }
 }
 
-/// Fills `*config` with the paper's set (a) at f = 0 (the defaults).
+/// Reads a caller's config by its `struct_size` (the ABI rule of [`read_sized`]): the fields
+/// an older header lacks get the defaults' values.
 ///
 /// # Safety
-/// `config` must be NULL or point to writable memory for one `magpile_config`.
+/// `config` non-NULL and valid for its own `struct_size` bytes.
+pub(crate) unsafe fn read_config(config: *const magpile_config) -> Result<Config, FfiError> {
+    let defaults = magpile_config::from_config(&Config::default());
+    // SAFETY: forwarded contract.
+    unsafe { read_sized(config, "magpile_config", defaults) }?.to_config()
+}
+
+/// Writes `c` into the caller's struct of `size` bytes.
+///
+/// # Safety
+/// `config` NULL or valid for `size` bytes.
+pub(crate) unsafe fn write_config(
+    config: *mut magpile_config,
+    size: usize,
+    c: magpile_config,
+) -> FfiResult {
+    // SAFETY: forwarded contract.
+    unsafe { write_sized(config, size, "magpile_config", c, true) }
+}
+
+/// Fills `*config` with the paper's set (a) at f = 0 (the defaults). `size` is
+/// `sizeof(magpile_config)` of the caller's header: exactly that many bytes are written (the
+/// library's fields up to it, zeros beyond them) and it is stored in `struct_size`.
+///
+/// # Safety
+/// `config` must be NULL or point to `size` writable bytes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_config_default(config: *mut magpile_config) -> magpile_status {
+pub unsafe extern "C" fn magpile_config_default(
+    config: *mut magpile_config,
+    size: usize,
+) -> magpile_status {
     guard(
         // SAFETY: forwarded contract.
         || unsafe {
-            write_out(
+            write_config(
                 config,
-                "config",
+                size,
                 magpile_config::from_config(&Config::default()),
             )
         },
@@ -319,15 +355,17 @@ pub unsafe extern "C" fn magpile_config_default(config: *mut magpile_config) -> 
     )
 }
 
-/// Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`.
+/// Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`;
+/// `size` as for `magpile_config_default`.
 ///
 /// # Safety
-/// `config` must be NULL or point to writable memory for one `magpile_config`.
+/// `config` must be NULL or point to `size` writable bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_config_paper(
     set: i32,
     force_ratio: f64,
     config: *mut magpile_config,
+    size: usize,
 ) -> magpile_status {
     guard(
         || {
@@ -344,7 +382,7 @@ pub unsafe extern "C" fn magpile_config_paper(
             let c = Config::paper(set, force_ratio);
             c.validate()?;
             // SAFETY: forwarded contract.
-            unsafe { write_out(config, "config", magpile_config::from_config(&c)) }
+            unsafe { write_config(config, size, magpile_config::from_config(&c)) }
         },
         || {},
     )
@@ -352,21 +390,19 @@ pub unsafe extern "C" fn magpile_config_paper(
 
 /// Fills `*config` for an empty world: no walls, no bottom, no gravity, no insertion, no
 /// removal; materials and friction as in the paper, f = 0. Add grains with
-/// `magpile_sim_add_particle` and switch on what the experiment needs.
+/// `magpile_sim_add_particle` and switch on what the experiment needs. `size` as for
+/// `magpile_config_default`.
 ///
 /// # Safety
-/// `config` must be NULL or point to writable memory for one `magpile_config`.
+/// `config` must be NULL or point to `size` writable bytes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_config_empty(config: *mut magpile_config) -> magpile_status {
+pub unsafe extern "C" fn magpile_config_empty(
+    config: *mut magpile_config,
+    size: usize,
+) -> magpile_status {
     guard(
         // SAFETY: forwarded contract.
-        || unsafe {
-            write_out(
-                config,
-                "config",
-                magpile_config::from_config(&Config::empty()),
-            )
-        },
+        || unsafe { write_config(config, size, magpile_config::from_config(&Config::empty())) },
         || {},
     )
 }

@@ -168,6 +168,17 @@ fn no_data(what: impl std::fmt::Display) -> FfiError {
     FfiError::NoData(what.to_string())
 }
 
+/// A statistics error: an invalid argument is `MAGPILE_INVALID_ARGUMENT`, too few or
+/// degenerate data `MAGPILE_NO_DATA`.
+fn stats_error(e: crate::measure::statistics::StatsError) -> FfiError {
+    match e {
+        crate::measure::statistics::StatsError::InvalidArgument(why) => {
+            FfiError::Invalid(why.to_string())
+        }
+        other => no_data(other),
+    }
+}
+
 fn to_c_avalanche(a: &Avalanche) -> magpile_avalanche {
     magpile_avalanche {
         start_step: a.start_step,
@@ -257,33 +268,42 @@ fn to_c_fit(f: &StretchedExponentialFit) -> magpile_stretched_exponential {
 }
 
 /// Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
-/// alpha = D̄², GENERAL mode.
+/// alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
+/// header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
+/// at `magpile_config`).
 ///
 /// # Safety
-/// `options` NULL or writable.
+/// `options` NULL or valid for `size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_analysis_options_default(
     options: *mut magpile_analysis_options,
+    size: usize,
 ) -> magpile_status {
-    let d = ObserverOptions::default();
     guard(
         // SAFETY: forwarded contract.
         || unsafe {
-            write_out(
+            write_sized(
                 options,
-                "options",
-                magpile_analysis_options {
-                    struct_size: std::mem::size_of::<magpile_analysis_options>() as u64,
-                    sample_interval: d.sample_interval,
-                    gap_threshold_steps: d.gap_threshold_steps,
-                    alpha: 0.0,
-                    use_paper_alpha: 1,
-                    mode: MAGPILE_ALPHA_GENERAL,
-                },
+                size,
+                "magpile_analysis_options",
+                default_options(),
+                true,
             )
         },
         || {},
     )
+}
+
+fn default_options() -> magpile_analysis_options {
+    let d = ObserverOptions::default();
+    magpile_analysis_options {
+        struct_size: std::mem::size_of::<magpile_analysis_options>() as u64,
+        sample_interval: d.sample_interval,
+        gap_threshold_steps: d.gap_threshold_steps,
+        alpha: 0.0,
+        use_paper_alpha: 1,
+        mode: MAGPILE_ALPHA_GENERAL,
+    }
 }
 
 /// Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
@@ -291,8 +311,10 @@ pub unsafe extern "C" fn magpile_analysis_options_default(
 /// event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
 /// too). Calling it again restarts the analysis.
 ///
+/// Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
+///
 /// # Safety
-/// `sim` a live handle or NULL; `options` NULL or a valid struct.
+/// `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_enable_analysis(
     sim: *mut magpile_sim,
@@ -304,14 +326,9 @@ pub unsafe extern "C" fn magpile_sim_enable_analysis(
             if options.is_null() {
                 return Err(FfiError::Null("options"));
             }
-            let o = *options;
-            let expected = std::mem::size_of::<magpile_analysis_options>() as u64;
-            if o.struct_size != expected {
-                return Err(FfiError::Invalid(format!(
-                    "magpile_analysis_options.struct_size is {}, this library expects {expected}",
-                    o.struct_size
-                )));
-            }
+            // Exactly `struct_size` bytes are read; an older header's missing fields get the
+            // defaults.
+            let o = read_sized(options, "magpile_analysis_options", default_options())?;
             let alpha = match o.use_paper_alpha {
                 1 => None,
                 0 if o.alpha.is_finite() && o.alpha >= 0.0 => Some(o.alpha),
@@ -540,7 +557,7 @@ pub unsafe extern "C" fn magpile_size_distribution(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let h = size_distribution(&av, bins_per_decade).map_err(no_data)?;
+            let h = size_distribution(&av, bins_per_decade).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_histogram(&h, buffer, capacity, needed) }
         },
@@ -566,7 +583,7 @@ pub unsafe extern "C" fn magpile_duration_distribution(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let h = duration_distribution(&av, bins_per_decade).map_err(no_data)?;
+            let h = duration_distribution(&av, bins_per_decade).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_histogram(&h, buffer, capacity, needed) }
         },
@@ -601,8 +618,8 @@ pub unsafe extern "C" fn magpile_fit_stretched_exponential(
                     )))
                 }
             }
-            .map_err(no_data)?;
-            let fit = fit_stretched_exponential_histogram(&h).map_err(no_data)?;
+            .map_err(stats_error)?;
+            let fit = fit_stretched_exponential_histogram(&h).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_out(out, "out", to_c_fit(&fit)) }
         },
@@ -644,7 +661,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let f = average_avalanche_flow(&av, min_size, u64::MAX).map_err(no_data)?;
+            let f = average_avalanche_flow(&av, min_size, u64::MAX).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_flow(flow, flow_error, f.flow_per_s, f.flow_std_error_per_s) }
         },
@@ -684,7 +701,7 @@ pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
             };
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let q = avalanche_flow_ratio(&av, count).map_err(no_data)?;
+            let q = avalanche_flow_ratio(&av, count).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_flow(flow, flow_error, q.flow_per_s, q.flow_std_error_per_s) }
         },
@@ -772,18 +789,30 @@ pub unsafe extern "C" fn magpile_rescale_distribution(
             let scaled = rescale_distribution(&h, force_ratio, beta)
                 .map_err(|e| FfiError::Invalid(e.to_string()))?;
             let scale = force_ratio.powf(beta);
-            for (i, (b, s)) in input.iter().zip(&scaled).enumerate() {
+            let bins: Vec<magpile_histogram_bin> = input
+                .iter()
+                .zip(&scaled)
+                .map(|(b, s)| magpile_histogram_bin {
+                    lower: b.lower / scale,
+                    upper: b.upper / scale,
+                    centre: s.x,
+                    density: s.density,
+                    density_error: s.density_error,
+                    count: s.count,
+                })
+                .collect();
+            if let Some(i) = bins
+                .iter()
+                .position(|b| !(b.lower.is_finite() && b.upper.is_finite()))
+            {
+                return Err(FfiError::Invalid(format!(
+                    "rescaled edges of bin {i} are not finite: f^beta = {scale} is too large or \
+                     too small for these bins"
+                )));
+            }
+            for (i, b) in bins.into_iter().enumerate() {
                 // SAFETY: out valid for n writes.
-                unsafe {
-                    out.add(i).write(magpile_histogram_bin {
-                        lower: b.lower / scale,
-                        upper: b.upper / scale,
-                        centre: s.x,
-                        density: s.density,
-                        density_error: s.density_error,
-                        count: s.count,
-                    })
-                };
+                unsafe { out.add(i).write(b) };
             }
             Ok(())
         },

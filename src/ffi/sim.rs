@@ -4,7 +4,7 @@
 //! query between two steps; `magpile_sim_get_ids` gives the stable id at each position. The
 //! order changes when grains are inserted or removed, the ids never do.
 
-use super::config::magpile_config;
+use super::config::{magpile_config, read_config, write_config};
 use super::status::*;
 use crate::interactions::hertz;
 use crate::observe::PileObserver;
@@ -117,9 +117,11 @@ pub(crate) unsafe fn with_world_and_observer(
 }
 
 /// Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
+/// Exactly `config->struct_size` bytes are read (the ABI rule at `magpile_config`).
 ///
 /// # Safety
-/// `config` must be NULL or point to a `magpile_config`; `out` NULL or writable.
+/// `config` must be NULL or point to a `magpile_config` of `struct_size` bytes; `out` NULL or
+/// writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_create(
     config: *const magpile_config,
@@ -135,8 +137,8 @@ pub unsafe extern "C" fn magpile_sim_create(
             if config.is_null() {
                 return Err(FfiError::Null("config"));
             }
-            // SAFETY: config points to a magpile_config.
-            let cfg = unsafe { (*config).to_config()? };
+            // SAFETY: config points to a magpile_config of its own struct_size bytes.
+            let cfg = unsafe { read_config(config)? };
             let world = World::new(cfg)?;
             // SAFETY: out is writable.
             unsafe {
@@ -163,9 +165,16 @@ pub unsafe extern "C" fn magpile_sim_free(sim: *mut magpile_sim) {
     }
 }
 
+/// Half-width of the domain, in mean diameters: a grain is placed only with |x| and |y| at
+/// most this many mean diameters (8 m for the paper's grains) from the origin, where the
+/// left wall meets the bottom. (A grain far from all others, say at y = 1e20 m, would make
+/// the magnetic pair search's strips as tall as the whole system.)
+pub const MAGPILE_DOMAIN_DIAMETERS: i32 = 10_000;
+
 /// Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
 /// and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
-/// inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
+/// inside a wall, touching the bottom or outside the domain (|x| or |y| beyond
+/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain.
 ///
 /// # Safety
 /// `sim` a live handle or NULL; `id` NULL or writable.
@@ -183,6 +192,13 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
     // SAFETY: forwarded contract.
     unsafe {
         with_sim(sim, |w| {
+            let half = f64::from(MAGPILE_DOMAIN_DIAMETERS) * w.mean_diameter();
+            if x.abs() > half || y.abs() > half {
+                return Err(FfiError::Engine(crate::Error::OutsideBox(format!(
+                    "grain at (x, y) = ({x}, {y}) m is outside the domain |x|, |y| <= {half} m \
+                     (MAGPILE_DOMAIN_DIAMETERS = {MAGPILE_DOMAIN_DIAMETERS} mean diameters)"
+                ))));
+            }
             let new = w.add_particle(ParticleSpec {
                 x,
                 y,
@@ -200,7 +216,9 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
 }
 
 /// Advances `steps` time steps. On instability the simulation stops at the offending step,
-/// returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps.
+/// returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps, also 0
+/// steps (so does a poisoned simulation, with `MAGPILE_POISONED`). A `steps` that would
+/// carry the step counter past `UINT64_MAX` is refused (`MAGPILE_INVALID_ARGUMENT`).
 ///
 /// # Safety
 /// `sim` a live handle or NULL.
@@ -208,9 +226,20 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
 pub unsafe extern "C" fn magpile_sim_step(sim: *mut magpile_sim, steps: u64) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |w, observer| match observer {
-            Some(o) => Ok(o.advance(w, steps)?),
-            None => Ok(w.step(steps)?),
+        with_world_and_observer(sim, |w, observer| {
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            if w.step_count().checked_add(steps).is_none() {
+                return Err(FfiError::Invalid(format!(
+                    "steps = {steps} would carry the step counter ({}) past UINT64_MAX",
+                    w.step_count()
+                )));
+            }
+            match observer {
+                Some(o) => Ok(o.advance(w, steps)?),
+                None => Ok(w.step(steps)?),
+            }
         })
     }
 }
@@ -228,21 +257,25 @@ pub unsafe extern "C" fn magpile_sim_set_force_ratio(
     unsafe { with_sim(sim, |w| Ok(w.set_force_ratio(force_ratio)?)) }
 }
 
-/// Writes the configuration in use (with the damping constant actually used) to `*config`.
+/// Writes the configuration in use to `*config`, `size` bytes as for `magpile_config_default`.
+/// The damping constant is the one in use, explicit: `calibrate_damping` = 0 and
+/// `damping_constant` = A (calibrated or not), so the struct re-creates the same simulation.
 ///
 /// # Safety
-/// `sim` a live handle or NULL; `config` NULL or writable.
+/// `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_config(
     sim: *mut magpile_sim,
     config: *mut magpile_config,
+    size: usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
         with_sim(sim, |w| {
             let mut c = magpile_config::from_config(w.config());
             c.damping_constant = w.damping_constant();
-            write_out(config, "config", c)
+            c.calibrate_damping = 0;
+            write_config(config, size, c)
         })
     }
 }
@@ -792,15 +825,69 @@ pub unsafe extern "C" fn magpile_restitution(
                 crate::error::require_positive(n, v)?;
             }
             crate::error::require_non_negative("damping_constant", damping_constant)?;
-            // SAFETY: forwarded contract.
-            unsafe {
-                write_out(
-                    out,
-                    "out",
-                    hertz::restitution(stiffness, effective_mass, damping_constant, speed),
-                )
+            // The integration runs over the undamped contact time, from the largest overlap:
+            // both must be finite and positive for the ODE to be integrated at all.
+            let t = hertz::contact_time(stiffness, effective_mass, speed);
+            let delta = hertz::max_overlap(stiffness, effective_mass, speed);
+            if !(t.is_finite() && t > 0.0 && delta.is_finite() && delta > 0.0) {
+                return Err(FfiError::Invalid(format!(
+                    "stiffness {stiffness}, effective_mass {effective_mass} and speed {speed} \
+                     give a contact time of {t} s and a largest overlap of {delta} m: out of \
+                     the range the collision can be integrated in"
+                )));
             }
+            let e = hertz::restitution(stiffness, effective_mass, damping_constant, speed);
+            if !e.is_finite() {
+                return Err(FfiError::Invalid(format!(
+                    "the collision could not be integrated (restitution {e}) for stiffness \
+                     {stiffness}, effective_mass {effective_mass}, damping_constant \
+                     {damping_constant} and speed {speed}"
+                )));
+            }
+            // SAFETY: forwarded contract.
+            unsafe { write_out(out, "out", e) }
         },
         || {},
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::config::{magpile_config_empty, MAGPILE_BOTTOM_NONE};
+    use super::super::measure::{
+        magpile_analysis_options, magpile_analysis_options_default, magpile_sim_enable_analysis,
+    };
+    use super::*;
+
+    /// Issue #31, defect 3: a poisoned simulation refuses every step request, also 0 steps,
+    /// with and without the analysis (a C program cannot poison a simulation on purpose).
+    #[test]
+    fn a_poisoned_simulation_refuses_zero_steps() {
+        for analysis in [false, true] {
+            unsafe {
+                let mut c = std::mem::MaybeUninit::<magpile_config>::uninit();
+                let size = std::mem::size_of::<magpile_config>();
+                assert_eq!(magpile_config_empty(c.as_mut_ptr(), size), MAGPILE_OK);
+                let c = c.assume_init();
+                assert_eq!(c.bottom_mode, MAGPILE_BOTTOM_NONE);
+                let mut sim = std::ptr::null_mut();
+                assert_eq!(magpile_sim_create(&c, &mut sim), MAGPILE_OK);
+                if analysis {
+                    let mut o = std::mem::MaybeUninit::<magpile_analysis_options>::uninit();
+                    let size = std::mem::size_of::<magpile_analysis_options>();
+                    assert_eq!(
+                        magpile_analysis_options_default(o.as_mut_ptr(), size),
+                        MAGPILE_OK
+                    );
+                    assert_eq!(magpile_sim_enable_analysis(sim, o.as_ptr()), MAGPILE_OK);
+                }
+                assert_eq!(magpile_sim_step(sim, 0), MAGPILE_OK);
+                (*sim).world.poison();
+                assert_eq!(magpile_sim_step(sim, 0), MAGPILE_POISONED);
+                assert_eq!(magpile_sim_step(sim, 1), MAGPILE_POISONED);
+                assert_eq!(magpile_sim_step(sim, u64::MAX), MAGPILE_POISONED);
+                magpile_sim_free(sim);
+            }
+        }
+    }
 }

@@ -171,6 +171,102 @@ pub(crate) unsafe fn write_buffer<T: Copy>(
     Ok(())
 }
 
+/// Largest `struct_size` accepted (bytes): a bound on what the library reads and writes, far
+/// above any struct it will ever have.
+pub(crate) const MAX_STRUCT_SIZE: usize = 1 << 16;
+
+/// Checks a caller's struct size: at least the `uint64_t struct_size` field, a multiple of 8
+/// (every struct of the ABI is a sequence of 8-byte fields and pairs of 4-byte ones, so such a
+/// size never cuts a field in two) and at most [`MAX_STRUCT_SIZE`].
+pub(crate) fn check_struct_size(name: &str, size: u64) -> Result<usize, FfiError> {
+    if size < 8 || !size.is_multiple_of(8) || size > MAX_STRUCT_SIZE as u64 {
+        return Err(FfiError::Invalid(format!(
+            "{name}: struct_size (or size) {size} is not sizeof({name}) of any header: pass \
+             sizeof({name}) (a multiple of 8, at least 8, at most {MAX_STRUCT_SIZE})"
+        )));
+    }
+    Ok(size as usize)
+}
+
+/// Reads a caller's struct whose first field is `uint64_t struct_size`, of that many bytes,
+/// as the ABI rule says: the bytes the caller has (up to this library's size) over `defaults`,
+/// so a struct from an older, shorter header gets the defaults for the fields it lacks; a
+/// longer struct (a newer header) is accepted only if its bytes beyond this library's size are
+/// all zero (fields this library does not know, left unset). Nothing past `struct_size` is
+/// read.
+///
+/// # Safety
+/// `p` must be non-NULL and valid for reads of its own `struct_size` bytes; `T` must be a
+/// `repr(C)` struct of integers and floats without padding whose first field is a `u64`.
+pub(crate) unsafe fn read_sized<T: Copy>(
+    p: *const T,
+    name: &str,
+    defaults: T,
+) -> Result<T, FfiError> {
+    // SAFETY: every struct of the ABI starts with its 8-byte size.
+    let declared = unsafe { p.cast::<u64>().read_unaligned() };
+    let size = check_struct_size(name, declared)?;
+    let ours = std::mem::size_of::<T>();
+    let mut out = defaults;
+    // SAFETY: the caller's struct holds `size` bytes; `out` holds `ours`; T accepts any bits.
+    unsafe {
+        std::ptr::copy_nonoverlapping(
+            p.cast::<u8>(),
+            (&mut out as *mut T).cast::<u8>(),
+            size.min(ours),
+        );
+    }
+    if size > ours {
+        // SAFETY: as above, the caller's struct holds `size` bytes.
+        let tail = unsafe { std::slice::from_raw_parts(p.cast::<u8>().add(ours), size - ours) };
+        if let Some(k) = tail.iter().position(|&b| b != 0) {
+            return Err(FfiError::Invalid(format!(
+                "{name}.struct_size is {size}, this library knows its first {ours} bytes: the \
+                 bytes beyond them (fields of a newer header) must be zero, byte {} is not; use \
+                 a library as new as the header",
+                ours + k
+            )));
+        }
+    }
+    // The caller's own size is kept: it is what `struct_size` said.
+    Ok(out)
+}
+
+/// Writes `value` into a caller's struct of `size` bytes: the first `min(size, ours)` bytes
+/// of `value`, zeros beyond this library's size (fields of a newer header: unset), and, if
+/// `with_size_field`, `size` into the first 8 bytes (`struct_size`).
+///
+/// # Safety
+/// `p` NULL or valid for `size` bytes of writes; `T` as in [`read_sized`].
+pub(crate) unsafe fn write_sized<T: Copy>(
+    p: *mut T,
+    size: usize,
+    name: &'static str,
+    value: T,
+    with_size_field: bool,
+) -> FfiResult {
+    if p.is_null() {
+        return Err(FfiError::Null(name));
+    }
+    let size = check_struct_size(name, size as u64)?;
+    let ours = std::mem::size_of::<T>();
+    // SAFETY: `p` is valid for `size` bytes; `value` holds `ours`.
+    unsafe {
+        std::ptr::copy_nonoverlapping(
+            (&value as *const T).cast::<u8>(),
+            p.cast::<u8>(),
+            size.min(ours),
+        );
+        if size > ours {
+            std::ptr::write_bytes(p.cast::<u8>().add(ours), 0, size - ours);
+        }
+        if with_size_field {
+            p.cast::<u64>().write_unaligned(size as u64);
+        }
+    }
+    Ok(())
+}
+
 /// Static English text of a status code (never NULL; unknown codes get a generic text).
 #[unsafe(no_mangle)]
 pub extern "C" fn magpile_status_string(status: magpile_status) -> *const c_char {

@@ -186,6 +186,12 @@ fn parse_lammps_dump(text: &str, source: &str) -> Result<Snapshot> {
             _ => return Err(bad(j, "no radius or diameter column".into())),
         };
         let cid = find(&["id"]);
+        // The count is the file's word: it must not size an allocation beyond the rows the
+        // file holds (a count of 10^12 or 2^64 − 1 is malformed input, not a reason to abort).
+        let rows = lines.len() - (j + 1);
+        if n > rows {
+            return Err(bad(i + 1, format!("file ends after {rows} of {n} atoms")));
+        }
         let mut disks = Vec::with_capacity(n);
         let mut ids = Vec::with_capacity(if cid.is_some() { n } else { 0 });
         for k in 0..n {

@@ -232,18 +232,29 @@ pub struct Histogram {
     pub integer: bool,
 }
 
+/// Smallest `bins_per_decade` accepted (one bin per 100 decades).
+pub const MIN_BINS_PER_DECADE: f64 = 0.01;
+/// Largest `bins_per_decade` accepted.
+pub const MAX_BINS_PER_DECADE: f64 = 1000.0;
+/// Largest number of bins of one histogram.
+pub const MAX_BINS: usize = 1_000_000;
+
 /// Histogram of `samples` in logarithmic bins, normalized to a probability density with
 /// Poisson errors (see [`Histogram`] for the normalization).
 ///
 /// # Errors
-/// [`StatsError::InvalidArgument`] for a NaN or infinite sample, `bins_per_decade ≤ 0`, a
+/// [`StatsError::InvalidArgument`] for a NaN or infinite sample, `bins_per_decade` outside
+/// [[`MIN_BINS_PER_DECADE`], [`MAX_BINS_PER_DECADE`]], more than [`MAX_BINS`] bins, a
+/// non-finite bin edge, a
 /// non-positive `min` or `max < min`; [`StatsError::TooFewPoints`] if no sample is positive.
 pub fn log_histogram(samples: &[f64], binning: &LogBinning) -> Result<Histogram, StatsError> {
     if samples.iter().any(|v| !v.is_finite()) {
         return Err(StatsError::InvalidArgument("samples must be finite"));
     }
-    if !(binning.bins_per_decade.is_finite() && binning.bins_per_decade > 0.0) {
-        return Err(StatsError::InvalidArgument("bins_per_decade must be > 0"));
+    if !(MIN_BINS_PER_DECADE..=MAX_BINS_PER_DECADE).contains(&binning.bins_per_decade) {
+        return Err(StatsError::InvalidArgument(
+            "bins_per_decade must lie in [0.01, 1000]",
+        ));
     }
     let positive: Vec<f64> = samples.iter().copied().filter(|&v| v > 0.0).collect();
     let excluded_nonpositive = (samples.len() - positive.len()) as u64;
@@ -260,11 +271,24 @@ pub fn log_histogram(samples: &[f64], binning: &LogBinning) -> Result<Histogram,
         ));
     }
     let bpd = binning.bins_per_decade;
-    // Geometric edges min·10^(k/bpd), k = 0..=n_bins, the last one ≥ max.
-    let n_bins = ((bpd * (max / min).log10()).ceil() as usize).max(1);
+    // Geometric edges min·10^(k/bpd), k = 0..=n_bins, the last one ≥ max. The count is
+    // bounded before anything is allocated (a caller's bins_per_decade must not be able to
+    // ask for terabytes), and every edge must be finite.
+    let n_bins = (bpd * (max / min).log10()).ceil().max(1.0);
+    if n_bins.is_nan() || n_bins > MAX_BINS as f64 {
+        return Err(StatsError::InvalidArgument(
+            "more than 1e6 bins: lower bins_per_decade",
+        ));
+    }
+    let n_bins = n_bins as usize;
     let mut edges: Vec<f64> = (0..=n_bins)
         .map(|k| min * 10f64.powf(k as f64 / bpd))
         .collect();
+    if edges.iter().any(|e| !e.is_finite()) {
+        return Err(StatsError::InvalidArgument(
+            "a bin edge is not finite: raise bins_per_decade",
+        ));
+    }
     if binning.integer {
         // Integers in bin k: ceil(e_k) .. ceil(e_{k+1}) − 1; edges at half-integers.
         let mut int_edges: Vec<f64> = edges.iter().map(|e| e.ceil()).collect();
@@ -392,7 +416,8 @@ pub struct ScaledPoint {
 /// integral 1. `f` is the (dimensionless) interparticle force ratio, `beta` the exponent.
 ///
 /// # Errors
-/// [`StatsError::InvalidArgument`] unless `f > 0` and `beta` are finite.
+/// [`StatsError::InvalidArgument`] unless `f > 0` and `beta` are finite, `f^β` is finite and
+/// non-zero and every rescaled value is finite.
 pub fn rescale_distribution(
     histogram: &Histogram,
     f: f64,
@@ -404,7 +429,12 @@ pub fn rescale_distribution(
         ));
     }
     let scale = f.powf(beta);
-    Ok(histogram
+    if !(scale.is_finite() && scale > 0.0) {
+        return Err(StatsError::InvalidArgument(
+            "f^beta overflows or underflows: need a finite, non-zero f^beta",
+        ));
+    }
+    let points: Vec<ScaledPoint> = histogram
         .bins
         .iter()
         .map(|b| ScaledPoint {
@@ -413,7 +443,16 @@ pub fn rescale_distribution(
             density_error: b.density_error * scale,
             count: b.count,
         })
-        .collect())
+        .collect();
+    if points
+        .iter()
+        .any(|p| !(p.x.is_finite() && p.density.is_finite() && p.density_error.is_finite()))
+    {
+        return Err(StatsError::InvalidArgument(
+            "a rescaled value is not finite: f^beta too large or too small for these bins",
+        ));
+    }
+    Ok(points)
 }
 
 /// The granular-regime size collapse `P(s,f) = f⁻¹ Q(s/f)` (β = 1): `s` in particles.
