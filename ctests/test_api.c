@@ -105,7 +105,7 @@ int main(void) {
     CHECK(id == 0);
     FAILS_WITH(MAGPILE_OVERLAP, magpile_sim_add_particle(sim, 0.0105, 0.01, 0, 0, 0, 0.8e-3, &id));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_sim_set_force_ratio(sim, -1.0));
-    FAILS_WITH(MAGPILE_NOT_FOUND, magpile_sim_get_particle(sim, 12345, NULL, NULL, NULL, NULL));
+    FAILS_WITH(MAGPILE_NOT_FOUND, magpile_sim_get_particle(sim, 12345, NULL, NULL, NULL, NULL, NULL, NULL));
 
     /* Buffers: size query, too small (nothing written), exact. */
     OK(magpile_sim_step(sim, 3001)); /* two insertions: at the first step and at 3000 */
@@ -126,7 +126,7 @@ int main(void) {
     OK(magpile_sim_get_ids(sim, ids, 3, &needed));
     for (int i = 0; i < 3; i++) {
         double p[2], v[2], om, d;
-        OK(magpile_sim_get_particle(sim, ids[i], p, v, &om, &d));
+        OK(magpile_sim_get_particle(sim, ids[i], p, v, &om, &d, NULL, NULL));
         CHECK(p[0] == pos[2 * i] && p[1] == pos[2 * i + 1]);
         CHECK(d > 0.7e-3 && d < 0.9e-3);
     }

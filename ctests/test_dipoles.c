@@ -106,13 +106,13 @@ int main(void) {
     OK(magpile_sim_add_particle(sim, 5e-3, D / 2 + 1e-6, 0, 0, 0, D, &id));
     OK(magpile_sim_step(sim, 2000));
     double p1[2], p2[2];
-    OK(magpile_sim_get_particle(sim, id, p1, NULL, NULL, NULL));
+    OK(magpile_sim_get_particle(sim, id, p1, NULL, NULL, NULL, NULL, NULL));
     uint64_t frozen;
     OK(magpile_sim_get_frozen_count(sim, &frozen));
     CHECK(frozen == 1);
     OK(magpile_sim_add_particle(sim, 5e-3 + 0.3 * D, 3 * D, 0, 0, 0, D, NULL));
     OK(magpile_sim_step(sim, 50000));
-    OK(magpile_sim_get_particle(sim, id, p2, NULL, NULL, NULL));
+    OK(magpile_sim_get_particle(sim, id, p2, NULL, NULL, NULL, NULL, NULL));
     CHECK(p1[0] == p2[0] && p1[1] == p2[1]);
     magpile_sim_free(sim);
 

@@ -214,7 +214,7 @@ int main(void) {
     double a_now = 0;
     OK(magpile_sim_get_surface(sim, ids, 512, &nids, &a_now, NULL));
     CHECK(nids >= 3);
-    for (size_t i = 0; i < nids; i++) OK(magpile_sim_get_particle(sim, ids[i], NULL, NULL, NULL, NULL));
+    for (size_t i = 0; i < nids; i++) OK(magpile_sim_get_particle(sim, ids[i], NULL, NULL, NULL, NULL, NULL, NULL));
     printf("pile: %llu samples, angle now %.1f deg, %zu avalanches, %llu left\n",
            (unsigned long long)sum.samples, a_now, nav, (unsigned long long)total);
     ao.mode = 9;

@@ -42,6 +42,8 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_EXACT = 0
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_BOUNDED = 1
   integer(c_int32_t), parameter :: MAGPILE_DOMAIN_DIAMETERS = 10000
+  integer(c_int32_t), parameter :: MAGPILE_CONTACT_PAIR = 0
+  integer(c_int32_t), parameter :: MAGPILE_CONTACT_WALL = 1
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 3
@@ -368,6 +370,21 @@ module magpile
       integer(c_size_t), intent(out) :: needed
       integer(c_int32_t) :: magpile_sim_get_forces
     end function
+    function magpile_sim_get_torques(sim, buffer, capacity, needed) bind(c, name="magpile_sim_get_torques")
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: sim, buffer
+      integer(c_size_t), value :: capacity
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_sim_get_torques
+    end function
+    function magpile_contact_stiffness(config, kind, d1, d2, k) bind(c, name="magpile_contact_stiffness")
+      import :: c_int32_t, c_double, magpile_config
+      type(magpile_config), intent(in) :: config
+      integer(c_int32_t), value :: kind
+      real(c_double), value :: d1, d2
+      real(c_double), intent(out) :: k
+      integer(c_int32_t) :: magpile_contact_stiffness
+    end function
     function magpile_sim_get_frozen(sim, buffer, capacity, needed) bind(c, name="magpile_sim_get_frozen")
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: sim, buffer
@@ -391,12 +408,12 @@ module magpile
       integer(c_size_t), intent(out) :: taken, remaining
       integer(c_int32_t) :: magpile_sim_take_outflow
     end function
-    function magpile_sim_get_particle(sim, id, position, velocity, omega, diameter) &
-        bind(c, name="magpile_sim_get_particle")
+    function magpile_sim_get_particle(sim, id, position, velocity, omega, diameter, force, &
+        torque) bind(c, name="magpile_sim_get_particle")
       import :: c_int32_t, c_ptr, c_int64_t, c_double
       type(c_ptr), value :: sim
       integer(c_int64_t), value :: id
-      real(c_double), intent(out) :: position(2), velocity(2), omega, diameter
+      real(c_double), intent(out) :: position(2), velocity(2), omega, diameter, force(2), torque
       integer(c_int32_t) :: magpile_sim_get_particle
     end function
     function magpile_damping_for_restitution(restitution, speed, diameter, density, &

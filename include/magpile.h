@@ -138,6 +138,16 @@
 #define MAGPILE_DOMAIN_DIAMETERS 10000
 
 /**
+ * `kind` of `magpile_contact_stiffness`: two grains.
+ */
+#define MAGPILE_CONTACT_PAIR 0
+
+/**
+ * `kind` of `magpile_contact_stiffness`: a grain on the left wall or the bottom.
+ */
+#define MAGPILE_CONTACT_WALL 1
+
+/**
  * Major version of this header (must agree with `magpile_version_number()` at run time).
  */
 #define MAGPILE_VERSION_MAJOR 0
@@ -215,7 +225,8 @@ typedef struct magpile_config {
      */
     double poisson_ratio;
     /**
-     * Young modulus of the walls and bottom (Pa).
+     * Young modulus of the walls and bottom (Pa); `INFINITY` for rigid walls (the grain takes
+     * all the deformation: 1/E* = (1 − ν²)/E of the grain alone).
      */
     double wall_youngs_modulus;
     /**
@@ -664,7 +675,8 @@ typedef struct magpile_contact {
 #define MAGPILE_INVALID_ARGUMENT 2
 
 /**
- * A particle would lie inside a wall or touching the bottom.
+ * A particle would lie inside a wall, overlap the bottom, or lie outside the domain
+ * (`MAGPILE_DOMAIN_DIAMETERS`).
  */
 #define MAGPILE_OUTSIDE_BOX 3
 
@@ -778,7 +790,7 @@ magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
  */
-magpile_status magpile_sim_get_surface(struct magpile_sim *sim,
+magpile_status magpile_sim_get_surface(const struct magpile_sim *sim,
                                        uint64_t *ids,
                                        size_t capacity,
                                        size_t *needed,
@@ -792,7 +804,7 @@ magpile_status magpile_sim_get_surface(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_analysis(struct magpile_sim *sim,
+magpile_status magpile_sim_get_analysis(const struct magpile_sim *sim,
                                         struct magpile_analysis_summary *out);
 
 /**
@@ -802,7 +814,7 @@ magpile_status magpile_sim_get_analysis(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
  */
-magpile_status magpile_sim_get_avalanches(struct magpile_sim *sim,
+magpile_status magpile_sim_get_avalanches(const struct magpile_sim *sim,
                                           struct magpile_avalanche *buffer,
                                           size_t capacity,
                                           size_t *needed);
@@ -975,8 +987,11 @@ void magpile_sim_free(struct magpile_sim *sim);
 /**
  * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
  * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
- * inside a wall, touching the bottom or outside the domain (|x| or |y| beyond
- * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain.
+ * inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
+ * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain. Contact
+ * is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
+ * relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
+ * bottom is frozen at once.
  *
  * # Safety
  * `sim` a live handle or NULL; `id` NULL or writable.
@@ -1017,7 +1032,7 @@ magpile_status magpile_sim_set_force_ratio(struct magpile_sim *sim, double force
  * # Safety
  * `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
  */
-magpile_status magpile_sim_get_config(struct magpile_sim *sim,
+magpile_status magpile_sim_get_config(const struct magpile_sim *sim,
                                       struct magpile_config *config,
                                       size_t size);
 
@@ -1027,7 +1042,7 @@ magpile_status magpile_sim_get_config(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_time(struct magpile_sim *sim, double *out);
+magpile_status magpile_sim_get_time(const struct magpile_sim *sim, double *out);
 
 /**
  * Steps taken so far.
@@ -1035,7 +1050,7 @@ magpile_status magpile_sim_get_time(struct magpile_sim *sim, double *out);
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_step_count(struct magpile_sim *sim, uint64_t *out);
+magpile_status magpile_sim_get_step_count(const struct magpile_sim *sim, uint64_t *out);
 
 /**
  * Grains in the system (including frozen ones).
@@ -1043,7 +1058,7 @@ magpile_status magpile_sim_get_step_count(struct magpile_sim *sim, uint64_t *out
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_particle_count(struct magpile_sim *sim, uint64_t *out);
+magpile_status magpile_sim_get_particle_count(const struct magpile_sim *sim, uint64_t *out);
 
 /**
  * Grains frozen on the sticky bottom.
@@ -1051,7 +1066,7 @@ magpile_status magpile_sim_get_particle_count(struct magpile_sim *sim, uint64_t 
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_frozen_count(struct magpile_sim *sim, uint64_t *out);
+magpile_status magpile_sim_get_frozen_count(const struct magpile_sim *sim, uint64_t *out);
 
 /**
  * Grains removed since the start (outflow events, taken or not).
@@ -1059,7 +1074,7 @@ magpile_status magpile_sim_get_frozen_count(struct magpile_sim *sim, uint64_t *o
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_outflow_total(struct magpile_sim *sim, uint64_t *out);
+magpile_status magpile_sim_get_outflow_total(const struct magpile_sim *sim, uint64_t *out);
 
 /**
  * Outflow events waiting to be taken with `magpile_sim_take_outflow`.
@@ -1067,7 +1082,7 @@ magpile_status magpile_sim_get_outflow_total(struct magpile_sim *sim, uint64_t *
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_outflow_pending(struct magpile_sim *sim, uint64_t *out);
+magpile_status magpile_sim_get_outflow_pending(const struct magpile_sim *sim, uint64_t *out);
 
 /**
  * Damping constant A in use (s).
@@ -1075,7 +1090,7 @@ magpile_status magpile_sim_get_outflow_pending(struct magpile_sim *sim, uint64_t
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_damping_constant(struct magpile_sim *sim, double *out);
+magpile_status magpile_sim_get_damping_constant(const struct magpile_sim *sim, double *out);
 
 /**
  * Interparticle force ratio f in use (dimensionless).
@@ -1083,7 +1098,7 @@ magpile_status magpile_sim_get_damping_constant(struct magpile_sim *sim, double 
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_force_ratio(struct magpile_sim *sim, double *out);
+magpile_status magpile_sim_get_force_ratio(const struct magpile_sim *sim, double *out);
 
 /**
  * Mean grain diameter D̄ (m).
@@ -1091,7 +1106,7 @@ magpile_status magpile_sim_get_force_ratio(struct magpile_sim *sim, double *out)
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_mean_diameter(struct magpile_sim *sim, double *out);
+magpile_status magpile_sim_get_mean_diameter(const struct magpile_sim *sim, double *out);
 
 /**
  * Length of the bottom L (m); the bottom spans 0 ≤ x ≤ L at y = 0.
@@ -1099,7 +1114,7 @@ magpile_status magpile_sim_get_mean_diameter(struct magpile_sim *sim, double *ou
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_bottom_length(struct magpile_sim *sim, double *out);
+magpile_status magpile_sim_get_bottom_length(const struct magpile_sim *sim, double *out);
 
 /**
  * Energies of the current state (J). Costs one pair search.
@@ -1107,7 +1122,8 @@ magpile_status magpile_sim_get_bottom_length(struct magpile_sim *sim, double *ou
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_energies(struct magpile_sim *sim, struct magpile_energies *out);
+magpile_status magpile_sim_get_energies(const struct magpile_sim *sim,
+                                        struct magpile_energies *out);
 
 /**
  * Insertion counters.
@@ -1115,7 +1131,7 @@ magpile_status magpile_sim_get_energies(struct magpile_sim *sim, struct magpile_
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_insertion_stats(struct magpile_sim *sim,
+magpile_status magpile_sim_get_insertion_stats(const struct magpile_sim *sim,
                                                struct magpile_insertion_stats *out);
 
 /**
@@ -1128,7 +1144,7 @@ magpile_status magpile_sim_get_insertion_stats(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_ids(struct magpile_sim *sim,
+magpile_status magpile_sim_get_ids(const struct magpile_sim *sim,
                                    uint64_t *buffer,
                                    size_t capacity,
                                    size_t *needed);
@@ -1143,7 +1159,7 @@ magpile_status magpile_sim_get_ids(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_positions(struct magpile_sim *sim,
+magpile_status magpile_sim_get_positions(const struct magpile_sim *sim,
                                          double *buffer,
                                          size_t capacity,
                                          size_t *needed);
@@ -1158,7 +1174,7 @@ magpile_status magpile_sim_get_positions(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_velocities(struct magpile_sim *sim,
+magpile_status magpile_sim_get_velocities(const struct magpile_sim *sim,
                                           double *buffer,
                                           size_t capacity,
                                           size_t *needed);
@@ -1173,7 +1189,7 @@ magpile_status magpile_sim_get_velocities(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_angular_velocities(struct magpile_sim *sim,
+magpile_status magpile_sim_get_angular_velocities(const struct magpile_sim *sim,
                                                   double *buffer,
                                                   size_t capacity,
                                                   size_t *needed);
@@ -1188,7 +1204,7 @@ magpile_status magpile_sim_get_angular_velocities(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_diameters(struct magpile_sim *sim,
+magpile_status magpile_sim_get_diameters(const struct magpile_sim *sim,
                                          double *buffer,
                                          size_t capacity,
                                          size_t *needed);
@@ -1203,10 +1219,25 @@ magpile_status magpile_sim_get_diameters(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_forces(struct magpile_sim *sim,
+magpile_status magpile_sim_get_forces(const struct magpile_sim *sim,
                                       double *buffer,
                                       size_t capacity,
                                       size_t *needed);
+
+/**
+ * Torques of the last force evaluation (N·m, counter-clockwise positive), one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_torques(const struct magpile_sim *sim,
+                                       double *buffer,
+                                       size_t capacity,
+                                       size_t *needed);
 
 /**
  * 1 for a grain frozen on the sticky bottom, 0 otherwise, one per grain.
@@ -1218,7 +1249,7 @@ magpile_status magpile_sim_get_forces(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_frozen(struct magpile_sim *sim,
+magpile_status magpile_sim_get_frozen(const struct magpile_sim *sim,
                                       int32_t *buffer,
                                       size_t capacity,
                                       size_t *needed);
@@ -1231,7 +1262,7 @@ magpile_status magpile_sim_get_frozen(struct magpile_sim *sim,
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` contacts; `needed` NULL
  * or writable.
  */
-magpile_status magpile_sim_get_contacts(struct magpile_sim *sim,
+magpile_status magpile_sim_get_contacts(const struct magpile_sim *sim,
                                         struct magpile_contact *buffer,
                                         size_t capacity,
                                         size_t *needed);
@@ -1253,18 +1284,23 @@ magpile_status magpile_sim_take_outflow(struct magpile_sim *sim,
                                         size_t *remaining);
 
 /**
- * State of one grain by id: position (m), velocity (m/s), spin (rad/s), diameter (m). Any
- * output pointer may be NULL. `MAGPILE_NOT_FOUND` if the grain is not (or no longer) there.
+ * State of one grain by id: position (m), velocity (m/s), spin (rad/s, counter-clockwise),
+ * diameter (m), and the total force (N, 2 doubles) and torque (N·m, counter-clockwise) of
+ * the last force evaluation. Any output pointer may be NULL. `MAGPILE_NOT_FOUND` if the
+ * grain is not (or no longer) there.
  *
  * # Safety
- * `sim` a live handle or NULL; each output NULL or writable.
+ * `sim` a live handle or NULL; each output NULL or writable (`position`, `velocity`, `force`:
+ * 2 doubles).
  */
-magpile_status magpile_sim_get_particle(struct magpile_sim *sim,
+magpile_status magpile_sim_get_particle(const struct magpile_sim *sim,
                                         uint64_t id,
                                         double *position,
                                         double *velocity,
                                         double *omega,
-                                        double *diameter);
+                                        double *diameter,
+                                        double *force,
+                                        double *torque);
 
 /**
  * The damping constant A (s) that gives restitution `restitution` (0 < e ≤ 1) in a head-on
@@ -1297,6 +1333,22 @@ magpile_status magpile_restitution(double stiffness,
                                    double damping_constant,
                                    double speed,
                                    double *out);
+
+/**
+ * The Hertz stiffness k (N/m^{3/2}) of the elastic normal force F = k·δ^{3/2} the simulation
+ * created from `*config` uses: k = (4/3)·E*·√R*, for two grains of diameters `d1`, `d2` (m)
+ * (`MAGPILE_CONTACT_PAIR`: E* of two grains, R* = r1·r2/(r1 + r2)) or for a grain of
+ * diameter `d1` on a wall (`MAGPILE_CONTACT_WALL`: E* of grain and wall, R* = r1; `d2` is
+ * ignored). `*config` is read and validated as by `magpile_sim_create`.
+ *
+ * # Safety
+ * `config` NULL or valid for its `struct_size` bytes; `k` NULL or writable.
+ */
+magpile_status magpile_contact_stiffness(const struct magpile_config *config,
+                                         int32_t kind,
+                                         double d1,
+                                         double d2,
+                                         double *k);
 
 /**
  * Static English text of a status code (never NULL; unknown codes get a generic text).

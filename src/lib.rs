@@ -36,5 +36,6 @@ pub use insertion::InsertionStats;
 pub use kernels::{check_simd_request, instruction_set, BoundedStats};
 pub use particles::ParticleId;
 pub use world::{
-    Contact, Energies, OutflowEvent, ParticleSpec, ParticleState, World, WALL_BOTTOM, WALL_LEFT,
+    Contact, Energies, OutflowEvent, ParticleSpec, ParticleState, World, PLACEMENT_TOLERANCE,
+    WALL_BOTTOM, WALL_LEFT,
 };

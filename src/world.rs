@@ -90,6 +90,10 @@ pub struct ParticleSpec {
     pub diameter: f64,
 }
 
+/// Relative tolerance of a placement in contact ([`World::add_particle`]): an overlap of up to
+/// this fraction of the radius (of the sum of radii for two grains) counts as touching.
+pub const PLACEMENT_TOLERANCE: f64 = 1e-9;
+
 /// A snapshot of one grain.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ParticleState {
@@ -275,28 +279,32 @@ impl World {
     }
 
     /// Adds a grain; fails if a value is not finite, the diameter not positive, the grain lies
-    /// inside a wall or touches the bottom, or it overlaps a grain already there. (The bottom
+    /// inside a wall or overlaps the bottom, or it overlaps a grain already there. (The bottom
     /// is a segment: a grain more than its radius under it, past the open right end, is
     /// outside it.)
+    ///
+    /// Contact is allowed, with a tolerance of [`PLACEMENT_TOLERANCE`] of the radius (or of the
+    /// sum of radii) for rounding: a grain placed touching the wall, the bottom or another
+    /// grain is accepted. A grain placed touching the sticky bottom is frozen at once.
     pub fn add_particle(&mut self, s: ParticleSpec) -> Result<ParticleId> {
         validate_grain([s.x, s.y, s.vx, s.vy, s.omega], s.diameter)?;
         let r = 0.5 * s.diameter;
-        if self.cfg.left_wall && s.x - r < 0.0 {
+        let tol = PLACEMENT_TOLERANCE * r;
+        if self.cfg.left_wall && s.x - r < -tol {
             return Err(Error::OutsideBox(format!(
                 "grain at x = {} m with radius {r} m is inside the left wall",
                 s.x
             )));
         }
-        if self.cfg.bottom != BottomMode::None
-            && walls::bottom_contact(s.x, s.y, r, self.d.bottom_length).overlap > 0.0
-        {
+        let bottom_overlap = walls::bottom_contact(s.x, s.y, r, self.d.bottom_length).overlap;
+        if self.cfg.bottom != BottomMode::None && bottom_overlap > tol {
             return Err(Error::OutsideBox(format!(
                 "grain at (x, y) = ({}, {}) m with radius {r} m touches the bottom",
                 s.x, s.y
             )));
         }
         for j in 0..self.p.len() {
-            let reach = r + self.p.radius[j];
+            let reach = (r + self.p.radius[j]) * (1.0 - PLACEMENT_TOLERANCE);
             let (dx, dy) = (self.p.x[j] - s.x, self.p.y[j] - s.y);
             if dx * dx + dy * dy < reach * reach {
                 return Err(Error::Overlap(format!(
@@ -305,7 +313,12 @@ impl World {
                 )));
             }
         }
-        Ok(self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter))
+        let id = self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter);
+        if self.cfg.bottom == BottomMode::Sticky && bottom_overlap >= -tol {
+            let i = self.p.len() - 1;
+            self.p.freeze(i);
+        }
+        Ok(id)
     }
 
     /// Builds a world from a snapshot of grains, e.g. one taken with [`World::particles`] or
@@ -814,6 +827,11 @@ impl World {
     /// Total forces (N) of the last force evaluation, in internal order.
     pub fn forces(&self) -> (&[f64], &[f64]) {
         (&self.p.fx, &self.p.fy)
+    }
+
+    /// Torques (N·m, counter-clockwise positive) of the last force evaluation, internal order.
+    pub fn torques(&self) -> &[f64] {
+        &self.p.torque
     }
 
     /// Whether grain `index` (internal order) is frozen on the sticky bottom.

@@ -161,6 +161,20 @@ fn c_api_hardening_defects() {
     }
 }
 
+/// The queries of a harness comparing codes (torques, contact stiffness, a grain's force and
+/// torque, const handles) and the walls (rigid, placement in contact, on the sticky bottom).
+#[test]
+fn c_queries_and_walls() {
+    let exe = build_c(
+        "test_queries",
+        &["ctests/test_queries.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror"],
+    );
+    let out = run(&exe);
+    assert!(out.contains("test_queries: all checks passed"), "{out}");
+}
+
 /// A copy of today's header whose `magpile_config` lacks its last fields (from
 /// `dipole_displacement_bound` on) and whose `magpile_analysis_options` lacks its last two:
 /// what a program compiled against an older header sees.

@@ -184,8 +184,13 @@ int main(int argc, char **argv) {
     /* The damping constant LAMMPS was given is magpile's: the same ODE, solved twice. */
     magpile_config c;
     OK(magpile_config_empty(&c, sizeof c));
+    magpile_sim *probe = NULL; /* the config holds 0 while calibrating: the simulation's A */
+    double a_used = 0;
+    OK(magpile_sim_create(&c, &probe));
+    OK(magpile_sim_get_damping_constant(probe, &a_used));
+    magpile_sim_free(probe);
     double a_ref = ref_param(dir, "collisions_lammps.txt", "A");
-    CHECK_CLOSE(a_ref, c.damping_constant, 1e-6 * c.damping_constant);
+    CHECK_CLOSE(a_ref, a_used, 1e-6 * a_used);
 
     printf("benchmark 1: head-on collisions (D = 0.8 mm, dt = 5 us)\n");
     printf("%-9s %-5s %5s | %6s %9s | %6s %9s\n", "peer", "kind", "v", "steps", "e", "magpile",

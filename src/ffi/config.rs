@@ -62,7 +62,8 @@ pub struct magpile_config {
     pub youngs_modulus: f64,
     /// Poisson ratio of the grains (dimensionless); 0.3 assumed (the paper does not give it).
     pub poisson_ratio: f64,
-    /// Young modulus of the walls and bottom (Pa).
+    /// Young modulus of the walls and bottom (Pa); `INFINITY` for rigid walls (the grain takes
+    /// all the deformation: 1/E* = (1 − ν²)/E of the grain alone).
     pub wall_youngs_modulus: f64,
     /// Poisson ratio of the walls and bottom (dimensionless).
     pub wall_poisson_ratio: f64,

@@ -3,7 +3,9 @@
 //! (distributions, stretched-exponential fits, flow, scaling collapses), which also work on
 //! arrays from any other code.
 
-use super::sim::{magpile_outflow_event, magpile_sim, with_world_and_observer};
+use super::sim::{
+    magpile_outflow_event, magpile_sim, with_ref_and_observer, with_world_and_observer,
+};
 use super::status::*;
 use crate::measure::alpha_shape::{AlphaMode, AlphaShape};
 use crate::measure::avalanches::{detect_avalanches, Avalanche, AvalancheOptions, OutflowEvent};
@@ -372,7 +374,7 @@ pub unsafe extern "C" fn magpile_sim_enable_analysis(
 /// `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_surface(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     ids: *mut u64,
     capacity: usize,
     needed: *mut usize,
@@ -381,7 +383,7 @@ pub unsafe extern "C" fn magpile_sim_get_surface(
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |world, observer| {
+        with_ref_and_observer(sim, |world, observer| {
             let (alpha, mode, surface) = match observer {
                 Some(o) => (o.options().alpha, o.options().mode, o.options().surface),
                 None => (None, AlphaMode::General, SurfaceOptions::default()),
@@ -413,12 +415,12 @@ pub unsafe extern "C" fn magpile_sim_get_surface(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_analysis(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_analysis_summary,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |_, observer| {
+        with_ref_and_observer(sim, |_, observer| {
             let obs = observer
                 .as_ref()
                 .ok_or_else(|| no_data("analysis not enabled: call magpile_sim_enable_analysis"))?;
@@ -466,14 +468,14 @@ pub unsafe extern "C" fn magpile_sim_get_analysis(
 /// `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_avalanches(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut magpile_avalanche,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |_, observer| {
+        with_ref_and_observer(sim, |_, observer| {
             let obs = observer
                 .as_ref()
                 .ok_or_else(|| no_data("analysis not enabled: call magpile_sim_enable_analysis"))?;

@@ -94,6 +94,42 @@ unsafe fn with_sim(
     )
 }
 
+/// Runs a query `f` on the simulation inside the panic boundary (a `const magpile_sim *`:
+/// queries never change the simulation); a panic still poisons it.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle from `magpile_sim_create`.
+pub(crate) unsafe fn with_sim_ref(
+    sim: *const magpile_sim,
+    f: impl FnOnce(&World) -> FfiResult,
+) -> magpile_status {
+    // SAFETY: forwarded contract.
+    unsafe { with_ref_and_observer(sim, |w, _| f(w)) }
+}
+
+/// As [`with_sim_ref`], with the observer too.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle from `magpile_sim_create`.
+pub(crate) unsafe fn with_ref_and_observer(
+    sim: *const magpile_sim,
+    f: impl FnOnce(&World, &Option<PileObserver>) -> FfiResult,
+) -> magpile_status {
+    if sim.is_null() {
+        return guard(|| Err(FfiError::Null("sim")), || {});
+    }
+    guard(
+        // SAFETY: live handle, one thread at a time (documented contract).
+        || unsafe {
+            let s = &*sim;
+            f(&s.world, &s.observer)
+        },
+        // SAFETY: the handle was allocated mutable (Box::into_raw); the shared borrow above
+        // has ended (it unwound), so marking the simulation poisoned is sound.
+        || unsafe { (*sim.cast_mut()).world.poison() },
+    )
+}
+
 /// As [`with_sim`], with the observer too.
 ///
 /// # Safety
@@ -173,8 +209,11 @@ pub const MAGPILE_DOMAIN_DIAMETERS: i32 = 10_000;
 
 /// Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
 /// and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
-/// inside a wall, touching the bottom or outside the domain (|x| or |y| beyond
-/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain.
+/// inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
+/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain. Contact
+/// is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
+/// relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
+/// bottom is frozen at once.
 ///
 /// # Safety
 /// `sim` a live handle or NULL; `id` NULL or writable.
@@ -265,13 +304,13 @@ pub unsafe extern "C" fn magpile_sim_set_force_ratio(
 /// `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_config(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     config: *mut magpile_config,
     size: usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             let mut c = magpile_config::from_config(w.config());
             c.damping_constant = w.damping_constant();
             c.calibrate_damping = 0;
@@ -316,11 +355,11 @@ fn interleave(out: &mut [f64], a: &[f64], b: &[f64]) {
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_time(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.time())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.time())) }
 }
 
 /// Steps taken so far.
@@ -329,11 +368,11 @@ pub unsafe extern "C" fn magpile_sim_get_time(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_step_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.step_count())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.step_count())) }
 }
 
 /// Grains in the system (including frozen ones).
@@ -342,11 +381,11 @@ pub unsafe extern "C" fn magpile_sim_get_step_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_particle_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.particle_count() as u64)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.particle_count() as u64)) }
 }
 
 /// Grains frozen on the sticky bottom.
@@ -355,11 +394,11 @@ pub unsafe extern "C" fn magpile_sim_get_particle_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_frozen_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.frozen_count() as u64)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.frozen_count() as u64)) }
 }
 
 /// Grains removed since the start (outflow events, taken or not).
@@ -368,11 +407,11 @@ pub unsafe extern "C" fn magpile_sim_get_frozen_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_outflow_total(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.outflow_total())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.outflow_total())) }
 }
 
 /// Outflow events waiting to be taken with `magpile_sim_take_outflow`.
@@ -381,12 +420,12 @@ pub unsafe extern "C" fn magpile_sim_get_outflow_total(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_outflow_pending(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_out(out, "out", w.pending_outflow().len() as u64)
         })
     }
@@ -398,11 +437,11 @@ pub unsafe extern "C" fn magpile_sim_get_outflow_pending(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_damping_constant(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.damping_constant())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.damping_constant())) }
 }
 
 /// Interparticle force ratio f in use (dimensionless).
@@ -411,11 +450,11 @@ pub unsafe extern "C" fn magpile_sim_get_damping_constant(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_force_ratio(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.config().force_ratio)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.config().force_ratio)) }
 }
 
 /// Mean grain diameter D̄ (m).
@@ -424,11 +463,11 @@ pub unsafe extern "C" fn magpile_sim_get_force_ratio(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_mean_diameter(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.mean_diameter())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.mean_diameter())) }
 }
 
 /// Length of the bottom L (m); the bottom spans 0 ≤ x ≤ L at y = 0.
@@ -437,11 +476,11 @@ pub unsafe extern "C" fn magpile_sim_get_mean_diameter(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_bottom_length(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.bottom_length())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.bottom_length())) }
 }
 
 /// Energies of the current state (J). Costs one pair search.
@@ -450,11 +489,11 @@ pub unsafe extern "C" fn magpile_sim_get_bottom_length(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_energies(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_energies,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", energies(w))) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", energies(w))) }
 }
 
 /// Insertion counters.
@@ -463,11 +502,11 @@ pub unsafe extern "C" fn magpile_sim_get_energies(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_insertion_stats(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_insertion_stats,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", insertion_stats(w))) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", insertion_stats(w))) }
 }
 
 /// Stable ids of the grains, one per grain.
@@ -480,14 +519,14 @@ pub unsafe extern "C" fn magpile_sim_get_insertion_stats(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_ids(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut u64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 out.copy_from_slice(w.ids())
             })
@@ -505,14 +544,14 @@ pub unsafe extern "C" fn magpile_sim_get_ids(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_positions(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 interleave(out, w.x(), w.y())
             })
@@ -530,14 +569,14 @@ pub unsafe extern "C" fn magpile_sim_get_positions(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_velocities(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 let (vx, vy) = w.velocities();
                 interleave(out, vx, vy)
@@ -556,14 +595,14 @@ pub unsafe extern "C" fn magpile_sim_get_velocities(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_angular_velocities(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 out.copy_from_slice(w.angular_velocities())
             })
@@ -581,14 +620,14 @@ pub unsafe extern "C" fn magpile_sim_get_angular_velocities(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_diameters(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 for (o, r) in out.iter_mut().zip(w.radii()) {
                     *o = 2.0 * r;
@@ -608,17 +647,42 @@ pub unsafe extern "C" fn magpile_sim_get_diameters(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_forces(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 let (fx, fy) = w.forces();
                 interleave(out, fx, fy)
+            })
+        })
+    }
+}
+
+/// Torques of the last force evaluation (N·m, counter-clockwise positive), one per grain.
+/// Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+/// is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+/// asks for the length.
+///
+/// # Safety
+/// `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+/// or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn magpile_sim_get_torques(
+    sim: *const magpile_sim,
+    buffer: *mut f64,
+    capacity: usize,
+    needed: *mut usize,
+) -> magpile_status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_sim_ref(sim, |w| {
+            write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
+                out.copy_from_slice(w.torques())
             })
         })
     }
@@ -634,14 +698,14 @@ pub unsafe extern "C" fn magpile_sim_get_forces(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_frozen(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut i32,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 for (i, o) in out.iter_mut().enumerate() {
                     *o = w.is_frozen(i) as i32;
@@ -659,14 +723,14 @@ pub unsafe extern "C" fn magpile_sim_get_frozen(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_contacts(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut magpile_contact,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             let c = w.contacts();
             write_buffer(buffer, capacity, needed, c.len(), |out| {
                 for (o, c) in out.iter_mut().zip(c) {
@@ -723,24 +787,42 @@ pub unsafe extern "C" fn magpile_sim_take_outflow(
     }
 }
 
-/// State of one grain by id: position (m), velocity (m/s), spin (rad/s), diameter (m). Any
-/// output pointer may be NULL. `MAGPILE_NOT_FOUND` if the grain is not (or no longer) there.
+/// State of one grain by id: position (m), velocity (m/s), spin (rad/s, counter-clockwise),
+/// diameter (m), and the total force (N, 2 doubles) and torque (N·m, counter-clockwise) of
+/// the last force evaluation. Any output pointer may be NULL. `MAGPILE_NOT_FOUND` if the
+/// grain is not (or no longer) there.
 ///
 /// # Safety
-/// `sim` a live handle or NULL; each output NULL or writable.
+/// `sim` a live handle or NULL; each output NULL or writable (`position`, `velocity`, `force`:
+/// 2 doubles).
 #[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn magpile_sim_get_particle(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     id: u64,
     position: *mut f64,
     velocity: *mut f64,
     omega: *mut f64,
     diameter: *mut f64,
+    force: *mut f64,
+    torque: *mut f64,
 ) -> magpile_status {
-    // SAFETY: forwarded contract; position/velocity point to 2 doubles each.
+    // SAFETY: forwarded contract; position/velocity/force point to 2 doubles each.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
+            let i = w
+                .ids()
+                .iter()
+                .position(|&x| x == id)
+                .ok_or(FfiError::NotFound(id))?;
             let s = w.particle(id).ok_or(FfiError::NotFound(id))?;
+            if !force.is_null() {
+                force.write(s.fx);
+                force.add(1).write(s.fy);
+            }
+            if !torque.is_null() {
+                torque.write(w.torques()[i]);
+            }
             if !position.is_null() {
                 position.write(s.x);
                 position.add(1).write(s.y);
@@ -846,6 +928,63 @@ pub unsafe extern "C" fn magpile_restitution(
             }
             // SAFETY: forwarded contract.
             unsafe { write_out(out, "out", e) }
+        },
+        || {},
+    )
+}
+
+/// `kind` of `magpile_contact_stiffness`: two grains.
+pub const MAGPILE_CONTACT_PAIR: i32 = 0;
+/// `kind` of `magpile_contact_stiffness`: a grain on the left wall or the bottom.
+pub const MAGPILE_CONTACT_WALL: i32 = 1;
+
+/// The Hertz stiffness k (N/m^{3/2}) of the elastic normal force F = k·δ^{3/2} the simulation
+/// created from `*config` uses: k = (4/3)·E*·√R*, for two grains of diameters `d1`, `d2` (m)
+/// (`MAGPILE_CONTACT_PAIR`: E* of two grains, R* = r1·r2/(r1 + r2)) or for a grain of
+/// diameter `d1` on a wall (`MAGPILE_CONTACT_WALL`: E* of grain and wall, R* = r1; `d2` is
+/// ignored). `*config` is read and validated as by `magpile_sim_create`.
+///
+/// # Safety
+/// `config` NULL or valid for its `struct_size` bytes; `k` NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn magpile_contact_stiffness(
+    config: *const magpile_config,
+    kind: i32,
+    d1: f64,
+    d2: f64,
+    k: *mut f64,
+) -> magpile_status {
+    guard(
+        || {
+            if config.is_null() {
+                return Err(FfiError::Null("config"));
+            }
+            // SAFETY: forwarded contract.
+            let c = unsafe { read_config(config)? };
+            crate::error::require_positive("d1", d1)?;
+            let (modulus, radius) = match kind {
+                MAGPILE_CONTACT_PAIR => {
+                    crate::error::require_positive("d2", d2)?;
+                    (
+                        c.particle_modulus(),
+                        hertz::effective_radius(0.5 * d1, 0.5 * d2),
+                    )
+                }
+                MAGPILE_CONTACT_WALL => (c.wall_modulus(), 0.5 * d1),
+                v => {
+                    return Err(FfiError::Invalid(format!(
+                        "kind must be MAGPILE_CONTACT_PAIR or MAGPILE_CONTACT_WALL (0/1), got {v}"
+                    )))
+                }
+            };
+            let value = hertz::stiffness(modulus, radius);
+            if !(value.is_finite() && value > 0.0) {
+                return Err(FfiError::Invalid(format!(
+                    "the stiffness of diameters {d1} m and {d2} m is {value}: out of range"
+                )));
+            }
+            // SAFETY: forwarded contract.
+            unsafe { write_out(k, "k", value) }
         },
         || {},
     )

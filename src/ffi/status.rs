@@ -17,7 +17,8 @@ pub const MAGPILE_OK: magpile_status = 0;
 pub const MAGPILE_NULL_POINTER: magpile_status = 1;
 /// A value is NaN, infinite, out of range or inconsistent (the message names it).
 pub const MAGPILE_INVALID_ARGUMENT: magpile_status = 2;
-/// A particle would lie inside a wall or touching the bottom.
+/// A particle would lie inside a wall, overlap the bottom, or lie outside the domain
+/// (`MAGPILE_DOMAIN_DIAMETERS`).
 pub const MAGPILE_OUTSIDE_BOX: magpile_status = 3;
 /// A particle would overlap a particle already there.
 pub const MAGPILE_OVERLAP: magpile_status = 4;
