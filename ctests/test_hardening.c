@@ -162,6 +162,31 @@ int main(int argc, char **argv) {
                    magpile_damping_for_restitution(0.86, 0.5, 0.8e-3, 7500, 1.5e7, -1.0, &a));
     }
 
+    /* Found by the fuzzer: 2^31 - 1 diameter draws made every insertion take seconds. */
+    SECTION(4) {
+        magpile_config c;
+        magpile_sim *sim = NULL;
+        OK(magpile_config_default(&c, sizeof c));
+        c.diameter_draws = INT32_MAX;
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_sim_create(&c, &sim));
+        last_error_contains("diameter_draws");
+        /* ... and 1e300 for f made the dipole energies infinite. */
+        OK(magpile_config_default(&c, sizeof c));
+        c.force_ratio = 1e300;
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_sim_create(&c, &sim));
+        c.force_ratio = 2.0;
+        OK(magpile_sim_create(&c, &sim));
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_sim_set_force_ratio(sim, 1e300));
+        /* a grain faster than max_speed, a diameter far from the mean: refused */
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
+                   magpile_sim_add_particle(sim, 0.01, 0.01, 0, -1e300, 0, 0.8e-3, NULL));
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
+                   magpile_sim_add_particle(sim, 0.01, 0.01, 0, 0, 1e300, 0.8e-3, NULL));
+        FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
+                   magpile_sim_add_particle(sim, 0.01, 0.01, 0, 0, 0, 1e-300, NULL));
+        magpile_sim_free(sim);
+    }
+
     /* --- 5. damping_constant silently ignored --- */
     SECTION(5) {
         magpile_config c;

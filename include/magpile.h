@@ -588,7 +588,7 @@ typedef struct magpile_size_duration {
      */
     double mean_duration_s;
     /**
-     * Standard error of the mean (s).
+     * Standard error of the mean (s); 0 when `avalanches` is 1 (no spread to measure).
      */
     double std_error_s;
 } magpile_size_duration;
@@ -988,7 +988,9 @@ void magpile_sim_free(struct magpile_sim *sim);
  * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
  * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
  * inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
- * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain. Contact
+ * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain,
+ * `MAGPILE_INVALID_ARGUMENT` for a non-finite value, a diameter outside 1e-3 to 1e3 mean
+ * diameters, or a speed (or rim speed |ω|·d/2) above `max_speed`. Contact
  * is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
  * relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
  * bottom is frozen at once.
@@ -1017,7 +1019,8 @@ magpile_status magpile_sim_add_particle(struct magpile_sim *sim,
 magpile_status magpile_sim_step(struct magpile_sim *sim, uint64_t steps);
 
 /**
- * Changes the interparticle force ratio f (dimensionless, ≥ 0) during a run.
+ * Changes the interparticle force ratio f (dimensionless, 0 ≤ f ≤ 1e6) during a run. Refused
+ * by a simulation that went unstable or was poisoned (so is `magpile_sim_add_particle`).
  *
  * # Safety
  * `sim` a live handle or NULL.

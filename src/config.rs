@@ -662,8 +662,12 @@ impl Config {
                 self.diameter_min, self.diameter_max
             )));
         }
-        if self.diameter_draws == 0 {
-            return Err(Error::InvalidArgument("diameter_draws must be >= 1".into()));
+        // Each insertion makes this many draws: a bound keeps an insertion cheap.
+        if !(1..=1000).contains(&self.diameter_draws) {
+            return Err(Error::InvalidArgument(format!(
+                "diameter_draws must be 1 to 1000, got {}",
+                self.diameter_draws
+            )));
         }
         require_positive("youngs_modulus", self.youngs_modulus)?;
         require_poisson_ratio("poisson_ratio", self.poisson_ratio)?;
@@ -685,7 +689,7 @@ impl Config {
         require_non_negative("friction_particle", self.friction_particle)?;
         require_non_negative("friction_wall", self.friction_wall)?;
         require_non_negative("tangential_viscosity", self.tangential_viscosity)?;
-        require_non_negative("force_ratio", self.force_ratio)?;
+        require_force_ratio(self.force_ratio)?;
         require_positive("force_ratio_gravity", self.force_ratio_gravity)?;
         require_positive("magnetic_cutoff_diameters", self.magnetic_cutoff_diameters)?;
         require_positive("bottom_length_diameters", self.bottom_length_diameters)?;
@@ -742,6 +746,21 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// Largest interparticle force ratio f accepted (the paper's range ends near 25): beyond it
+/// the dipole energies and forces of touching grains overflow.
+pub const MAX_FORCE_RATIO: f64 = 1e6;
+
+/// f in [0, [`MAX_FORCE_RATIO`]].
+pub(crate) fn require_force_ratio(f: f64) -> Result<()> {
+    require_non_negative("force_ratio", f)?;
+    if f > MAX_FORCE_RATIO {
+        return Err(Error::InvalidArgument(format!(
+            "force_ratio must be <= {MAX_FORCE_RATIO:e}, got {f}"
+        )));
+    }
+    Ok(())
 }
 
 /// A Poisson ratio in (−1, 0.5]: at −1 the effective modulus E/(1 − ν²) is infinite.

@@ -175,6 +175,20 @@ fn c_queries_and_walls() {
     assert!(out.contains("test_queries: all checks passed"), "{out}");
 }
 
+/// Four simulations in four threads at once, each bit-identical to the same run alone; the
+/// last-error message is per thread.
+#[test]
+fn c_four_simulations_in_four_threads_are_bit_identical() {
+    let exe = build_c(
+        "test_threads",
+        &["ctests/test_threads.c"],
+        false,
+        &["-std=c99", "-Wall", "-Werror", "-pthread"],
+    );
+    let out = run(&exe);
+    assert!(out.contains("test_threads: all checks passed"), "{out}");
+}
+
 /// A copy of today's header whose `magpile_config` lacks its last fields (from
 /// `dipole_displacement_bound` on) and whose `magpile_analysis_options` lacks its last two:
 /// what a program compiled against an older header sees.
@@ -356,4 +370,39 @@ fn fortran_example_builds_and_runs() {
     run_cmd.arg("60");
     let out = run_checked(run_cmd, "examples/pile.f90");
     assert!(out.contains("highest grain"), "{out}");
+}
+
+/// The C API fuzzer (`ctests/fuzz_api.c`): seeded random call sequences with hostile values,
+/// each in a forked child, built with ASan and UBSan. Fails on any signal, sanitizer report,
+/// `MAGPILE_PANIC`, unknown status, OK with a non-finite output or hang. The number of
+/// sequences is `MAGPILE_FUZZ_SEQUENCES` (default 2000, about a minute on 2 cores), the first
+/// seed `MAGPILE_FUZZ_SEED` (default 1); the counts are printed (`--nocapture`).
+#[test]
+fn c_api_fuzzer_finds_nothing() {
+    let Some(exe) = build_sanitized("fuzz_api", &["ctests/fuzz_api.c"], &["-std=c99", "-O1"])
+    else {
+        return;
+    };
+    let seed = std::env::var("MAGPILE_FUZZ_SEED").unwrap_or_else(|_| "1".into());
+    let count = std::env::var("MAGPILE_FUZZ_SEQUENCES").unwrap_or_else(|_| "2000".into());
+    let mut cmd = Command::new(&exe);
+    cmd.args([&seed, &count])
+        .env(
+            "ASAN_OPTIONS",
+            "detect_leaks=0:halt_on_error=1:exitcode=86:allocator_may_return_null=0",
+        )
+        .env(
+            "UBSAN_OPTIONS",
+            "print_stacktrace=1:halt_on_error=1:exitcode=87",
+        );
+    let started = std::time::Instant::now();
+    let out = cmd.output().expect("cannot run fuzz_api");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    println!("{stdout}(in {:.0} s)", started.elapsed().as_secs_f64());
+    assert!(
+        out.status.success() && stdout.contains(" 0 failed"),
+        "the fuzzer found failures:\n{stdout}\n--- stderr (first 20000 bytes)\n{}",
+        &stderr[..stderr.len().min(20000)]
+    );
 }

@@ -152,7 +152,7 @@ pub struct magpile_size_duration {
     pub avalanches: u64,
     /// Mean duration (s).
     pub mean_duration_s: f64,
-    /// Standard error of the mean (s).
+    /// Standard error of the mean (s); 0 when `avalanches` is 1 (no spread to measure).
     pub std_error_s: f64,
 }
 
@@ -528,6 +528,12 @@ pub unsafe extern "C" fn magpile_avalanches_from_events(
                 dt_s: time_step,
             };
             let av = detect_avalanches(&ev, &opts).map_err(|e| FfiError::Invalid(e.to_string()))?;
+            if let Some(a) = av.iter().find(|a| !a.duration_s.is_finite()) {
+                return Err(FfiError::Invalid(format!(
+                    "an avalanche of {} steps lasts {} s at time_step {time_step} s: not finite",
+                    a.duration_steps, a.duration_s
+                )));
+            }
             // SAFETY: forwarded contract.
             unsafe {
                 write_buffer(buffer, capacity, needed, av.len(), |out| {
@@ -736,7 +742,9 @@ pub unsafe extern "C" fn magpile_mean_duration_per_size(
                             size: s.size,
                             avalanches: s.avalanches,
                             mean_duration_s: s.mean_duration_s,
-                            std_error_s: s.std_error_s,
+                            // One avalanche of a size has no spread to measure: 0, not NaN
+                            // (documented at the field).
+                            std_error_s: if s.avalanches < 2 { 0.0 } else { s.std_error_s },
                         };
                     }
                 })

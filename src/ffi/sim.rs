@@ -210,7 +210,9 @@ pub const MAGPILE_DOMAIN_DIAMETERS: i32 = 10_000;
 /// Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
 /// and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
 /// inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
-/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain. Contact
+/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain,
+/// `MAGPILE_INVALID_ARGUMENT` for a non-finite value, a diameter outside 1e-3 to 1e3 mean
+/// diameters, or a speed (or rim speed |ω|·d/2) above `max_speed`. Contact
 /// is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
 /// relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
 /// bottom is frozen at once.
@@ -231,7 +233,28 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
     // SAFETY: forwarded contract.
     unsafe {
         with_sim(sim, |w| {
-            let half = f64::from(MAGPILE_DOMAIN_DIAMETERS) * w.mean_diameter();
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            let mean = w.mean_diameter();
+            if diameter.is_finite() && !(1e-3 * mean..=1e3 * mean).contains(&diameter) {
+                return Err(FfiError::Invalid(format!(
+                    "diameter {diameter} m is outside 1e-3 to 1e3 mean diameters ({} to {} m)",
+                    1e-3 * mean,
+                    1e3 * mean
+                )));
+            }
+            // A grain faster than max_speed would stop the simulation as unstable at once, and
+            // make the energies infinite before that.
+            let max_speed = w.config().max_speed;
+            let rim = omega.abs() * 0.5 * diameter;
+            if vx.hypot(vy) > max_speed || rim > max_speed {
+                return Err(FfiError::Invalid(format!(
+                    "velocity ({vx}, {vy}) m/s or rim speed {rim} m/s (spin {omega} rad/s) is \
+                     above max_speed {max_speed} m/s"
+                )));
+            }
+            let half = f64::from(MAGPILE_DOMAIN_DIAMETERS) * mean;
             if x.abs() > half || y.abs() > half {
                 return Err(FfiError::Engine(crate::Error::OutsideBox(format!(
                     "grain at (x, y) = ({x}, {y}) m is outside the domain |x|, |y| <= {half} m \
@@ -283,7 +306,8 @@ pub unsafe extern "C" fn magpile_sim_step(sim: *mut magpile_sim, steps: u64) -> 
     }
 }
 
-/// Changes the interparticle force ratio f (dimensionless, ≥ 0) during a run.
+/// Changes the interparticle force ratio f (dimensionless, 0 ≤ f ≤ 1e6) during a run. Refused
+/// by a simulation that went unstable or was poisoned (so is `magpile_sim_add_particle`).
 ///
 /// # Safety
 /// `sim` a live handle or NULL.
@@ -293,7 +317,15 @@ pub unsafe extern "C" fn magpile_sim_set_force_ratio(
     force_ratio: f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| Ok(w.set_force_ratio(force_ratio)?)) }
+    unsafe {
+        with_sim(sim, |w| {
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            crate::config::require_force_ratio(force_ratio)?;
+            Ok(w.set_force_ratio(force_ratio)?)
+        })
+    }
 }
 
 /// Writes the configuration in use to `*config`, `size` bytes as for `magpile_config_default`.
