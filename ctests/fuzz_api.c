@@ -236,10 +236,10 @@ static void statistics_calls(void) {
     magpile_histogram_bin *bins = buffer(cap, sizeof *bins, 1);
     magpile_status s;
     if (pick(2))
-        s = CALL(magpile_size_distribution(pick(20) ? av : NULL, n, bpd, bins, bins ? cap : 0,
+        s = CALL(magpile_avalanches_size_distribution(pick(20) ? av : NULL, n, bpd, bins, bins ? cap : 0,
                                            &needed));
     else
-        s = CALL(magpile_duration_distribution(pick(20) ? av : NULL, n, bpd, bins,
+        s = CALL(magpile_avalanches_duration_distribution(pick(20) ? av : NULL, n, bpd, bins,
                                                bins ? cap : 0, &needed));
     if (s == MAGPILE_OK && bins) {
         for (size_t i = 0; i < needed; i++) {
@@ -250,7 +250,7 @@ static void statistics_calls(void) {
         magpile_histogram_bin *out = malloc((needed ? needed : 1) * sizeof *out);
         double f = pick(3) ? 1.0 + 10.0 * uniform01() : hostile_double();
         double beta = pick(3) ? uniform01() * 2.0 : hostile_double();
-        s = CALL(magpile_rescale_distribution(bins, needed, f, beta, out));
+        s = CALL(magpile_histogram_rescale(bins, needed, f, beta, out));
         for (size_t i = 0; s == MAGPILE_OK && i < needed; i++) {
             double v[5] = {out[i].lower, out[i].upper, out[i].centre, out[i].density,
                            out[i].density_error};
@@ -260,21 +260,21 @@ static void statistics_calls(void) {
     }
     free(bins);
     magpile_stretched_exponential fit;
-    s = CALL(magpile_fit_stretched_exponential(av, n, pick(5) ? (int32_t)pick(2) : hostile_i32(),
+    s = CALL(magpile_avalanches_fit_stretched_exponential(av, n, pick(5) ? (int32_t)pick(2) : hostile_i32(),
                                                bpd, &fit));
     double fv[7] = {fit.p0, fit.p0_error, fit.x0, fit.x0_error, fit.gamma, fit.gamma_error,
                     fit.chi2};
     check_finite_n(s, fv, 7, "stretched-exponential fit");
     double flow = 0, err = 0;
-    s = CALL(magpile_average_avalanche_flow(av, n, pick(4) ? 2 : hostile_u64(), &flow, &err));
+    s = CALL(magpile_avalanches_average_flow(av, n, pick(4) ? 2 : hostile_u64(), &flow, &err));
     check_finite(s, flow, "average flow");
     check_finite(s, err, "average flow error");
-    s = CALL(magpile_avalanche_flow_ratio(av, n, pick(5) ? (int32_t)pick(2) : hostile_i32(), &flow,
+    s = CALL(magpile_avalanches_flow_ratio(av, n, pick(5) ? (int32_t)pick(2) : hostile_i32(), &flow,
                                           pick(2) ? &err : NULL));
     check_finite(s, flow, "flow ratio");
     cap = capacity_for(n);
     magpile_size_duration *sd = buffer(cap, sizeof *sd, 1);
-    s = CALL(magpile_mean_duration_per_size(av, n, sd, sd ? cap : 0, &needed));
+    s = CALL(magpile_avalanches_mean_duration_per_size(av, n, sd, sd ? cap : 0, &needed));
     for (size_t i = 0; s == MAGPILE_OK && sd && i < needed; i++) {
         double v[2] = {sd[i].mean_duration_s, sd[i].std_error_s};
         check_finite_n(s, v, 2, "mean duration per size");
@@ -304,11 +304,11 @@ static void statistics_calls(void) {
 static void function_calls(void) {
     double out = 0;
     magpile_status s;
-    s = CALL(magpile_restitution(near(1e4), near(1e-6), near(3.43e-6), near(0.5), &out));
-    check_finite(s, out, "magpile_restitution");
-    s = CALL(magpile_damping_for_restitution(near(0.86), near(0.5), near(0.8e-3), near(7500),
+    s = CALL(magpile_contact_restitution(near(1e4), near(1e-6), near(3.43e-6), near(0.5), &out));
+    check_finite(s, out, "magpile_contact_restitution");
+    s = CALL(magpile_contact_damping_for_restitution(near(0.86), near(0.5), near(0.8e-3), near(7500),
                                              near(1.5e7), near(0.3), pick(20) ? &out : NULL));
-    check_finite(s, out, "magpile_damping_for_restitution");
+    check_finite(s, out, "magpile_contact_damping_for_restitution");
     magpile_config c;
     make_config(&c);
     s = CALL(magpile_contact_stiffness(&c, pick(5) ? (int32_t)pick(2) : hostile_i32(),

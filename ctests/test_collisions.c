@@ -99,12 +99,12 @@ int main(void) {
     OK(magpile_sim_create(&damped, &probe));
     OK(magpile_sim_get_damping_constant(probe, &a_used));
     magpile_sim_free(probe);
-    OK(magpile_damping_for_restitution(0.86, 0.5, D, 7500, 1.5e7, 0.3, &a));
+    OK(magpile_contact_damping_for_restitution(0.86, 0.5, D, 7500, 1.5e7, 0.3, &a));
     CHECK_CLOSE(a, a_used, 1e-12 * a);
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-               magpile_damping_for_restitution(1.5, 0.5, D, 7500, 1.5e7, 0.3, &a));
+               magpile_contact_damping_for_restitution(1.5, 0.5, D, 7500, 1.5e7, 0.3, &a));
     double e_check;
-    OK(magpile_restitution(4.0 / 3.0 * e_star * sqrt(D / 4), m / 2, a_used, 0.5,
+    OK(magpile_contact_restitution(4.0 / 3.0 * e_star * sqrt(D / 4), m / 2, a_used, 0.5,
                            &e_check));
     CHECK_CLOSE(e_check, 0.86, 1e-6);
 

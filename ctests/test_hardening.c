@@ -61,17 +61,17 @@ int main(int argc, char **argv) {
     const double huge[] = {1e9, 1e12, 1e17, 1e300};
     SECTION(2) for (size_t k = 0; k < sizeof huge / sizeof huge[0]; k++) {
         FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-                   magpile_size_distribution(av, 3, huge[k], bins, 64, &needed));
+                   magpile_avalanches_size_distribution(av, 3, huge[k], bins, 64, &needed));
         last_error_contains("bins_per_decade");
         FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-                   magpile_duration_distribution(av, 40, huge[k], bins, 64, &needed));
+                   magpile_avalanches_duration_distribution(av, 40, huge[k], bins, 64, &needed));
         FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-                   magpile_fit_stretched_exponential(av, 40, 0, huge[k], &fit));
+                   magpile_avalanches_fit_stretched_exponential(av, 40, 0, huge[k], &fit));
         FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-                   magpile_fit_stretched_exponential(av, 40, 1, huge[k], &fit));
+                   magpile_avalanches_fit_stretched_exponential(av, 40, 1, huge[k], &fit));
     }
     /* ... and the ordinary range still works. */
-    SECTION(2) OK(magpile_size_distribution(av, 40, 5.0, bins, 64, &needed));
+    SECTION(2) OK(magpile_avalanches_size_distribution(av, 40, 5.0, bins, 64, &needed));
 
     /* --- 3. failures hidden as success --- */
     SECTION(3) {
@@ -107,25 +107,25 @@ int main(int argc, char **argv) {
     /* --- 4. OK with NaN or inf --- */
     double e = 0.0;
     SECTION(4) {
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_restitution(1e4, 1e-6, 3.43e-6, 1e300, &e));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_contact_restitution(1e4, 1e-6, 3.43e-6, 1e300, &e));
     CHECK(e == 0.0);
     const double speeds[] = {1e30, 1e100, 1e200};
     for (size_t k = 0; k < sizeof speeds / sizeof speeds[0]; k++) {
-        magpile_status s = magpile_restitution(1e4, 1e-6, 3.43e-6, speeds[k], &e);
+        magpile_status s = magpile_contact_restitution(1e4, 1e-6, 3.43e-6, speeds[k], &e);
         CHECK(s == MAGPILE_INVALID_ARGUMENT || (s == MAGPILE_OK && isfinite(e)));
     }
-    OK(magpile_restitution(1e4, 1e-6, 3.43e-6, 0.5, &e));
+    OK(magpile_contact_restitution(1e4, 1e-6, 3.43e-6, 0.5, &e));
     CHECK(isfinite(e) && e > 0.0 && e <= 1.0);
 
-    OK(magpile_size_distribution(av, 40, 5.0, bins, 64, &needed));
+    OK(magpile_avalanches_size_distribution(av, 40, 5.0, bins, 64, &needed));
     magpile_histogram_bin scaled[64];
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-               magpile_rescale_distribution(bins, needed, 6.0, 1e6, scaled));
+               magpile_histogram_rescale(bins, needed, 6.0, 1e6, scaled));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-               magpile_rescale_distribution(bins, needed, 6.0, -1e6, scaled));
+               magpile_histogram_rescale(bins, needed, 6.0, -1e6, scaled));
     FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-               magpile_rescale_distribution(bins, needed, 1e-300, 2.0, scaled));
-    OK(magpile_rescale_distribution(bins, needed, 6.0, 1.0, scaled));
+               magpile_histogram_rescale(bins, needed, 1e-300, 2.0, scaled));
+    OK(magpile_histogram_rescale(bins, needed, 6.0, 1.0, scaled));
     for (size_t i = 0; i < needed; i++)
         CHECK(isfinite(scaled[i].lower) && isfinite(scaled[i].upper) &&
               isfinite(scaled[i].centre) && isfinite(scaled[i].density));
@@ -133,9 +133,9 @@ int main(int argc, char **argv) {
     /* A tiny bins_per_decade gave an infinite bin edge. */
     const double tiny[] = {1e-6, 1e-3, 1e-300};
     for (size_t k = 0; k < sizeof tiny / sizeof tiny[0]; k++) {
-        magpile_status s = magpile_size_distribution(av, 40, tiny[k], bins, 64, &needed);
+        magpile_status s = magpile_avalanches_size_distribution(av, 40, tiny[k], bins, 64, &needed);
         CHECK(s == MAGPILE_INVALID_ARGUMENT);
-        s = magpile_duration_distribution(av, 40, tiny[k], bins, 64, &needed);
+        s = magpile_avalanches_duration_distribution(av, 40, tiny[k], bins, 64, &needed);
         CHECK(s == MAGPILE_INVALID_ARGUMENT);
     }
 
@@ -159,7 +159,7 @@ int main(int argc, char **argv) {
         magpile_sim_free(sim);
         double a = 0;
         FAILS_WITH(MAGPILE_INVALID_ARGUMENT,
-                   magpile_damping_for_restitution(0.86, 0.5, 0.8e-3, 7500, 1.5e7, -1.0, &a));
+                   magpile_contact_damping_for_restitution(0.86, 0.5, 0.8e-3, 7500, 1.5e7, -1.0, &a));
     }
 
     /* Found by the fuzzer: 2^31 - 1 diameter draws made every insertion take seconds. */

@@ -117,7 +117,7 @@ int main(void) {
         }
     }
     magpile_stretched_exponential fit;
-    OK(magpile_fit_stretched_exponential(synth, M, 1, 5.0, &fit));
+    OK(magpile_avalanches_fit_stretched_exponential(synth, M, 1, 5.0, &fit));
     printf("fit: gamma = %.4f +- %.4f, x0 = %.4g +- %.2g\n", fit.gamma, fit.gamma_error, fit.x0,
            fit.x0_error);
     /* A correct maximum-likelihood fit lands within 3 of its standard errors of the truth
@@ -127,22 +127,22 @@ int main(void) {
     CHECK_CLOSE(fit.x0, t0, 3 * fit.x0_error);
     magpile_histogram_bin bins[64];
     size_t nbins = 0;
-    OK(magpile_duration_distribution(synth, M, 5.0, bins, 64, &nbins));
+    OK(magpile_avalanches_duration_distribution(synth, M, 5.0, bins, 64, &nbins));
     double integral = 0;
     for (size_t i = 0; i < nbins; i++) integral += bins[i].density * (bins[i].upper - bins[i].lower);
     CHECK_CLOSE(integral, 1.0, 1e-9); /* normalized over the binned range */
-    OK(magpile_size_distribution(synth, M, 5.0, NULL, 0, &nbins));
+    OK(magpile_avalanches_size_distribution(synth, M, 5.0, NULL, 0, &nbins));
     CHECK(nbins > 3);
 
     /* --- scaling collapse: x / f^beta, P * f^beta --- */
     magpile_histogram_bin scaled[64];
-    OK(magpile_duration_distribution(synth, M, 5.0, bins, 64, &nbins));
-    OK(magpile_rescale_distribution(bins, nbins, 4.0, 0.5, scaled));
+    OK(magpile_avalanches_duration_distribution(synth, M, 5.0, bins, 64, &nbins));
+    OK(magpile_histogram_rescale(bins, nbins, 4.0, 0.5, scaled));
     for (size_t i = 0; i < nbins; i++) {
         CHECK_CLOSE(scaled[i].centre, bins[i].centre / 2.0, 1e-12 * bins[i].centre);
         CHECK_CLOSE(scaled[i].density, bins[i].density * 2.0, 1e-12 * bins[i].density + 1e-300);
     }
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_rescale_distribution(bins, nbins, -1.0, 1.0, scaled));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_histogram_rescale(bins, nbins, -1.0, 1.0, scaled));
 
     /* --- average flow: durations exactly (s - 1)/182 s give 182 particles/s --- */
     magpile_avalanche flow_av[50];
@@ -156,30 +156,30 @@ int main(void) {
         flow_av[i].duration_s = tau;
     }
     double flow = 0, flow_err = 0;
-    OK(magpile_average_avalanche_flow(flow_av, 50, 2, &flow, &flow_err));
+    OK(magpile_avalanches_average_flow(flow_av, 50, 2, &flow, &flow_err));
     CHECK_CLOSE(flow, 182.0, 1e-9 * 182.0);
     magpile_size_duration sd[64];
     size_t nsd = 0;
-    OK(magpile_mean_duration_per_size(flow_av, 50, sd, 64, &nsd));
+    OK(magpile_avalanches_mean_duration_per_size(flow_av, 50, sd, 64, &nsd));
     CHECK(nsd == 50 && sd[0].size == 2 && sd[0].avalanches == 1);
     CHECK_CLOSE(sd[0].mean_duration_s, 1.0 / 182.0, 1e-15);
     /* The ratio readings on the same avalanches: Σ(s − 1)/Στ = 182 exactly (every duration is
        (s − 1)/182 s), with a standard error of rounding size; Σs/Στ = 182·Σs/Σ(s − 1) =
        182·1325/1275 for the sizes 2..51. */
     double ratio = 0, ratio_err = -1;
-    OK(magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, &ratio_err));
+    OK(magpile_avalanches_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, &ratio_err));
     CHECK_CLOSE(ratio, 182.0, 1e-9 * 182.0);
     CHECK(ratio_err >= 0 && ratio_err < 1e-9 * 182.0);
-    OK(magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GRAINS, &ratio, NULL));
+    OK(magpile_avalanches_flow_ratio(flow_av, 50, MAGPILE_FLOW_GRAINS, &ratio, NULL));
     CHECK_CLOSE(ratio, 182.0 * 1325.0 / 1275.0, 1e-9 * 182.0);
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, 2, &ratio, NULL));
-    FAILS_WITH(MAGPILE_NULL_POINTER, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, NULL, NULL));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanches_flow_ratio(flow_av, 50, 2, &ratio, NULL));
+    FAILS_WITH(MAGPILE_NULL_POINTER, magpile_avalanches_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, NULL, NULL));
     ratio = -1;
-    FAILS_WITH(MAGPILE_NO_DATA, magpile_avalanche_flow_ratio(flow_av, 1, MAGPILE_FLOW_GAPS, &ratio, NULL));
+    FAILS_WITH(MAGPILE_NO_DATA, magpile_avalanches_flow_ratio(flow_av, 1, MAGPILE_FLOW_GAPS, &ratio, NULL));
     CHECK(ratio == -1); /* nothing written */
     flow_av[3].end_step = 0; /* inconsistent input is refused, not used */
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanche_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, NULL));
-    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_average_avalanche_flow(flow_av, 50, 2, &flow, NULL));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanches_flow_ratio(flow_av, 50, MAGPILE_FLOW_GAPS, &ratio, NULL));
+    FAILS_WITH(MAGPILE_INVALID_ARGUMENT, magpile_avalanches_average_flow(flow_av, 50, 2, &flow, NULL));
 
     /* --- a simulation measuring itself: a 20 D bottom at f = 0 --- */
     magpile_config c;

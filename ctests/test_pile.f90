@@ -70,7 +70,7 @@ program test_pile
       big = big + 1
     end if
   end do
-  status = magpile_avalanche_flow_ratio(c_loc(avalanches), nav, MAGPILE_FLOW_GAPS, flow, flow_err)
+  status = magpile_avalanches_flow_ratio(c_loc(avalanches), nav, MAGPILE_FLOW_GAPS, flow, flow_err)
   if (big >= 2 .and. tau > 0.0_c_double) then
     call check(status == MAGPILE_OK, "flow ratio computed")
     call check(abs(flow - gaps / tau) <= 1.0e-12_c_double * gaps / tau, "flow ratio = sum(s - 1)/sum(tau)")
@@ -80,7 +80,7 @@ program test_pile
   else
     call check(status == MAGPILE_NO_DATA, "too few avalanches for a flow: no data")
   end if
-  call check(magpile_avalanche_flow_ratio(c_loc(avalanches), nav, 7_c_int32_t, flow, flow_err) &
+  call check(magpile_avalanches_flow_ratio(c_loc(avalanches), nav, 7_c_int32_t, flow, flow_err) &
        == MAGPILE_INVALID_ARGUMENT, "bad flow reading refused")
 
   ! Too small a buffer: the needed length comes back, nothing else is written.

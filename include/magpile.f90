@@ -44,6 +44,14 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_DOMAIN_DIAMETERS = 10000
   integer(c_int32_t), parameter :: MAGPILE_CONTACT_PAIR = 0
   integer(c_int32_t), parameter :: MAGPILE_CONTACT_WALL = 1
+  integer(c_int32_t), parameter :: MAGPILE_DAMPING_EXPLICIT = 0
+  integer(c_int32_t), parameter :: MAGPILE_DAMPING_CALIBRATED = 1
+  integer(c_int32_t), parameter :: MAGPILE_LEFT_WALL_NONE = 0
+  integer(c_int32_t), parameter :: MAGPILE_LEFT_WALL_FRICTIONAL = 1
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_GIVEN = 0
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_PAPER = 1
+  integer(c_int32_t), parameter :: MAGPILE_DISTRIBUTION_SIZE = 0
+  integer(c_int32_t), parameter :: MAGPILE_DISTRIBUTION_DURATION = 1
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 3
@@ -416,19 +424,19 @@ module magpile
       real(c_double), intent(out) :: position(2), velocity(2), omega, diameter, force(2), torque
       integer(c_int32_t) :: magpile_sim_get_particle
     end function
-    function magpile_damping_for_restitution(restitution, speed, diameter, density, &
-        youngs_modulus, poisson_ratio, out) bind(c, name="magpile_damping_for_restitution")
+    function magpile_contact_damping_for_restitution(restitution, speed, diameter, density, &
+        youngs_modulus, poisson_ratio, out) bind(c, name="magpile_contact_damping_for_restitution")
       import :: c_int32_t, c_double
       real(c_double), value :: restitution, speed, diameter, density, youngs_modulus, poisson_ratio
       real(c_double), intent(out) :: out
-      integer(c_int32_t) :: magpile_damping_for_restitution
+      integer(c_int32_t) :: magpile_contact_damping_for_restitution
     end function
-    function magpile_restitution(stiffness, effective_mass, damping_constant, speed, out) &
-        bind(c, name="magpile_restitution")
+    function magpile_contact_restitution(stiffness, effective_mass, damping_constant, speed, out) &
+        bind(c, name="magpile_contact_restitution")
       import :: c_int32_t, c_double
       real(c_double), value :: stiffness, effective_mass, damping_constant, speed
       real(c_double), intent(out) :: out
-      integer(c_int32_t) :: magpile_restitution
+      integer(c_int32_t) :: magpile_contact_restitution
     end function
     ! --- measurement ---
     function magpile_analysis_options_default(options, size) &
@@ -477,67 +485,67 @@ module magpile
       integer(c_size_t), intent(out) :: needed
       integer(c_int32_t) :: magpile_avalanches_from_events
     end function
-    function magpile_size_distribution(avalanches, n, bins_per_decade, buffer, capacity, needed) &
-        bind(c, name="magpile_size_distribution")
+    function magpile_avalanches_size_distribution(avalanches, n, bins_per_decade, buffer, capacity, needed) &
+        bind(c, name="magpile_avalanches_size_distribution")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       real(c_double), value :: bins_per_decade
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_size_distribution
+      integer(c_int32_t) :: magpile_avalanches_size_distribution
     end function
-    function magpile_duration_distribution(avalanches, n, bins_per_decade, buffer, capacity, &
-        needed) bind(c, name="magpile_duration_distribution")
+    function magpile_avalanches_duration_distribution(avalanches, n, bins_per_decade, buffer, capacity, &
+        needed) bind(c, name="magpile_avalanches_duration_distribution")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       real(c_double), value :: bins_per_decade
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_duration_distribution
+      integer(c_int32_t) :: magpile_avalanches_duration_distribution
     end function
-    function magpile_fit_stretched_exponential(avalanches, n, durations, bins_per_decade, out) &
-        bind(c, name="magpile_fit_stretched_exponential")
+    function magpile_avalanches_fit_stretched_exponential(avalanches, n, durations, bins_per_decade, out) &
+        bind(c, name="magpile_avalanches_fit_stretched_exponential")
       import :: c_int32_t, c_ptr, c_size_t, c_double, magpile_stretched_exponential
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int32_t), value :: durations
       real(c_double), value :: bins_per_decade
       type(magpile_stretched_exponential), intent(out) :: out
-      integer(c_int32_t) :: magpile_fit_stretched_exponential
+      integer(c_int32_t) :: magpile_avalanches_fit_stretched_exponential
     end function
-    function magpile_average_avalanche_flow(avalanches, n, min_size, flow, flow_error) &
-        bind(c, name="magpile_average_avalanche_flow")
+    function magpile_avalanches_average_flow(avalanches, n, min_size, flow, flow_error) &
+        bind(c, name="magpile_avalanches_average_flow")
       import :: c_int32_t, c_ptr, c_size_t, c_int64_t, c_double
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int64_t), value :: min_size
       real(c_double), intent(out) :: flow, flow_error
-      integer(c_int32_t) :: magpile_average_avalanche_flow
+      integer(c_int32_t) :: magpile_avalanches_average_flow
     end function
-    function magpile_avalanche_flow_ratio(avalanches, n, count, flow, flow_error) &
-        bind(c, name="magpile_avalanche_flow_ratio")
+    function magpile_avalanches_flow_ratio(avalanches, n, count, flow, flow_error) &
+        bind(c, name="magpile_avalanches_flow_ratio")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int32_t), value :: count
       real(c_double), intent(out) :: flow, flow_error
-      integer(c_int32_t) :: magpile_avalanche_flow_ratio
+      integer(c_int32_t) :: magpile_avalanches_flow_ratio
     end function
-    function magpile_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
-        bind(c, name="magpile_mean_duration_per_size")
+    function magpile_avalanches_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
+        bind(c, name="magpile_avalanches_mean_duration_per_size")
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_mean_duration_per_size
+      integer(c_int32_t) :: magpile_avalanches_mean_duration_per_size
     end function
-    function magpile_rescale_distribution(bins, n, force_ratio, beta, out) &
-        bind(c, name="magpile_rescale_distribution")
+    function magpile_histogram_rescale(bins, n, force_ratio, beta, out) &
+        bind(c, name="magpile_histogram_rescale")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: bins, out
       integer(c_size_t), value :: n
       real(c_double), value :: force_ratio, beta
-      integer(c_int32_t) :: magpile_rescale_distribution
+      integer(c_int32_t) :: magpile_histogram_rescale
     end function
     ! Surface analysis of a snapshot from any code: xyr(3, n) = x, y, r (m); frozen(n) 0/1 or
     ! c_null_ptr; boundary/surface index buffers are 0-based (C indices).

@@ -30,6 +30,84 @@
 #include <stdint.h>
 
 /**
+ * Success.
+ */
+#define MAGPILE_OK 0
+
+/**
+ * A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
+ */
+#define MAGPILE_NULL_POINTER 1
+
+/**
+ * A value is NaN, infinite, out of range or inconsistent (the message names it).
+ */
+#define MAGPILE_INVALID_ARGUMENT 2
+
+/**
+ * A particle would lie inside a wall, overlap the bottom, or lie outside the domain
+ * (`MAGPILE_DOMAIN_DIAMETERS`).
+ */
+#define MAGPILE_OUTSIDE_BOX 3
+
+/**
+ * A particle would overlap a particle already there.
+ */
+#define MAGPILE_OVERLAP 4
+
+/**
+ * The simulation went numerically unstable; it refuses further steps.
+ */
+#define MAGPILE_UNSTABLE 5
+
+/**
+ * An earlier call panicked inside this simulation; it refuses further steps.
+ */
+#define MAGPILE_POISONED 6
+
+/**
+ * The caller's buffer is smaller than the needed length (which was written); nothing else was
+ * written.
+ */
+#define MAGPILE_BUFFER_TOO_SMALL 7
+
+/**
+ * An internal error (a Rust panic) was caught at the boundary. Please report it.
+ */
+#define MAGPILE_PANIC 8
+
+/**
+ * No particle with the given id is in the system.
+ */
+#define MAGPILE_NOT_FOUND 9
+
+/**
+ * Not enough data for the measurement (no surface yet, too few avalanches or samples, or
+ * the analysis was not enabled); the message says which.
+ */
+#define MAGPILE_NO_DATA 10
+
+/**
+ * Major version of this header (must agree with `magpile_version_number()` at run time).
+ */
+#define MAGPILE_VERSION_MAJOR 0
+
+/**
+ * Minor version of this header.
+ */
+#define MAGPILE_VERSION_MINOR 3
+
+/**
+ * Patch version of this header.
+ */
+#define MAGPILE_VERSION_PATCH 0
+
+/**
+ * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
+ */
+#define MAGPILE_VERSION_NUMBER 300
+
+/**
  * Insertion mode `fired`: the grain reaches the pile with `impact_speed` (paper sets a, c).
  */
 #define MAGPILE_INSERTION_FIRED 0
@@ -85,6 +163,26 @@
 #define MAGPILE_DIPOLE_UPDATE_BOUNDED 1
 
 /**
+ * `calibrate_damping` = 0: the explicit `damping_constant` is used.
+ */
+#define MAGPILE_DAMPING_EXPLICIT 0
+
+/**
+ * `calibrate_damping` = 1 (the default): A is calibrated from `restitution`.
+ */
+#define MAGPILE_DAMPING_CALIBRATED 1
+
+/**
+ * `left_wall` = 0: no left wall.
+ */
+#define MAGPILE_LEFT_WALL_NONE 0
+
+/**
+ * `left_wall` = 1 (the default): a frictional wall at x = 0.
+ */
+#define MAGPILE_LEFT_WALL_FRICTIONAL 1
+
+/**
  * The paper's set (a): fired insertion, no side walls.
  */
 #define MAGPILE_SET_A 0
@@ -98,26 +196,6 @@
  * The paper's set (c): fired insertion, 4 % side-wall friction.
  */
 #define MAGPILE_SET_C 2
-
-/**
- * Alpha-shape mode GENERAL (CGAL's default, the paper's choice).
- */
-#define MAGPILE_ALPHA_GENERAL 0
-
-/**
- * Alpha-shape mode REGULARIZED (only edges bounding interior faces).
- */
-#define MAGPILE_ALPHA_REGULARIZED 1
-
-/**
- * Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
- */
-#define MAGPILE_FLOW_GAPS 0
-
-/**
- * Flow reading Σs/Στ: the grains per unit duration.
- */
-#define MAGPILE_FLOW_GRAINS 1
 
 /**
  * `b` of a contact with the left wall.
@@ -148,24 +226,45 @@
 #define MAGPILE_CONTACT_WALL 1
 
 /**
- * Major version of this header (must agree with `magpile_version_number()` at run time).
+ * Alpha-shape mode GENERAL (CGAL's default, the paper's choice).
  */
-#define MAGPILE_VERSION_MAJOR 0
+#define MAGPILE_ALPHA_GENERAL 0
 
 /**
- * Minor version of this header.
+ * Alpha-shape mode REGULARIZED (only edges bounding interior faces).
  */
-#define MAGPILE_VERSION_MINOR 3
+#define MAGPILE_ALPHA_REGULARIZED 1
 
 /**
- * Patch version of this header.
+ * `use_paper_alpha` = 0: the given `alpha` is used.
  */
-#define MAGPILE_VERSION_PATCH 0
+#define MAGPILE_ALPHA_GIVEN 0
 
 /**
- * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
+ * `use_paper_alpha` = 1: alpha = (mean diameter)², the paper's choice.
  */
-#define MAGPILE_VERSION_NUMBER 300
+#define MAGPILE_ALPHA_PAPER 1
+
+/**
+ * `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the size distribution.
+ */
+#define MAGPILE_DISTRIBUTION_SIZE 0
+
+/**
+ * `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the duration
+ * distribution.
+ */
+#define MAGPILE_DISTRIBUTION_DURATION 1
+
+/**
+ * Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
+ */
+#define MAGPILE_FLOW_GAPS 0
+
+/**
+ * Flow reading Σs/Στ: the grains per unit duration.
+ */
+#define MAGPILE_FLOW_GRAINS 1
 
 /**
  * An opaque simulation. One thread at a time per simulation; a simulation may move between
@@ -317,7 +416,8 @@ typedef struct magpile_config {
      */
     int32_t calibrate_damping;
     /**
-     * 1: frictional left wall at x = 0; 0: none.
+     * `MAGPILE_LEFT_WALL_FRICTIONAL` (1): frictional left wall at x = 0;
+     * `MAGPILE_LEFT_WALL_NONE` (0): none.
      */
     int32_t left_wall;
     /**
@@ -359,6 +459,86 @@ typedef struct magpile_config {
 } magpile_config;
 
 /**
+ * Energies of the current state (J).
+ */
+typedef struct magpile_energies {
+    /**
+     * Translational plus rotational kinetic energy of the mobile grains (J).
+     */
+    double kinetic;
+    /**
+     * Gravitational energy m·g·y, zero at y = 0 (J).
+     */
+    double gravitational;
+    /**
+     * Elastic energy stored in the Hertz contacts, (2/5)·k·δ^{5/2} each (J).
+     */
+    double elastic;
+    /**
+     * Dipole–dipole energy within the cutoff (J).
+     */
+    double magnetic;
+} magpile_energies;
+
+/**
+ * Counters of the insertion process.
+ */
+typedef struct magpile_insertion_stats {
+    /**
+     * Grains inserted so far.
+     */
+    uint64_t inserted;
+    /**
+     * Insertions that had to wait at least one step (the grain below was not at rest).
+     */
+    uint64_t postponed_insertions;
+    /**
+     * Steps of waiting, summed over all insertions.
+     */
+    uint64_t postponed_steps;
+    /**
+     * Fired grains raised above a grain in flight in their column (fired from above it).
+     */
+    uint64_t shifted_insertions;
+} magpile_insertion_stats;
+
+/**
+ * One contact of the last force evaluation, for force-chain pictures.
+ */
+typedef struct magpile_contact {
+    /**
+     * Id of the first grain.
+     */
+    uint64_t a;
+    /**
+     * Id of the second grain, or `MAGPILE_WALL_LEFT` / `MAGPILE_WALL_BOTTOM`.
+     */
+    uint64_t b;
+    /**
+     * Normal force magnitude (N), ≥ 0.
+     */
+    double normal_force;
+    /**
+     * Tangential (friction) force (N), signed along the contact tangent.
+     */
+    double tangential_force;
+} magpile_contact;
+
+/**
+ * One grain leaving the system.
+ */
+typedef struct magpile_outflow_event {
+    /**
+     * Id of the grain that left.
+     */
+    uint64_t id;
+    /**
+     * Step at the end of which it was removed.
+     */
+    uint64_t step;
+} magpile_outflow_event;
+
+/**
  * How a simulation measures itself once `magpile_sim_enable_analysis` is called.
  */
 typedef struct magpile_analysis_options {
@@ -380,7 +560,8 @@ typedef struct magpile_analysis_options {
      */
     double alpha;
     /**
-     * 1: alpha = (mean diameter)², the paper's choice; 0: `alpha` is used.
+     * `MAGPILE_ALPHA_PAPER` (1): alpha = (mean diameter)², the paper's choice;
+     * `MAGPILE_ALPHA_GIVEN` (0): `alpha` is used.
      */
     int32_t use_paper_alpha;
     /**
@@ -490,20 +671,6 @@ typedef struct magpile_avalanche {
 } magpile_avalanche;
 
 /**
- * One grain leaving the system.
- */
-typedef struct magpile_outflow_event {
-    /**
-     * Id of the grain that left.
-     */
-    uint64_t id;
-    /**
-     * Step at the end of which it was removed.
-     */
-    uint64_t step;
-} magpile_outflow_event;
-
-/**
  * One bin of a normalized, logarithmically binned distribution.
  */
 typedef struct magpile_histogram_bin {
@@ -593,133 +760,36 @@ typedef struct magpile_size_duration {
     double std_error_s;
 } magpile_size_duration;
 
-/**
- * Energies of the current state (J).
- */
-typedef struct magpile_energies {
-    /**
-     * Translational plus rotational kinetic energy of the mobile grains (J).
-     */
-    double kinetic;
-    /**
-     * Gravitational energy m·g·y, zero at y = 0 (J).
-     */
-    double gravitational;
-    /**
-     * Elastic energy stored in the Hertz contacts, (2/5)·k·δ^{5/2} each (J).
-     */
-    double elastic;
-    /**
-     * Dipole–dipole energy within the cutoff (J).
-     */
-    double magnetic;
-} magpile_energies;
-
-/**
- * Counters of the insertion process.
- */
-typedef struct magpile_insertion_stats {
-    /**
-     * Grains inserted so far.
-     */
-    uint64_t inserted;
-    /**
-     * Insertions that had to wait at least one step (the grain below was not at rest).
-     */
-    uint64_t postponed_insertions;
-    /**
-     * Steps of waiting, summed over all insertions.
-     */
-    uint64_t postponed_steps;
-    /**
-     * Fired grains raised above a grain in flight in their column (fired from above it).
-     */
-    uint64_t shifted_insertions;
-} magpile_insertion_stats;
-
-/**
- * One contact of the last force evaluation, for force-chain pictures.
- */
-typedef struct magpile_contact {
-    /**
-     * Id of the first grain.
-     */
-    uint64_t a;
-    /**
-     * Id of the second grain, or `MAGPILE_WALL_LEFT` / `MAGPILE_WALL_BOTTOM`.
-     */
-    uint64_t b;
-    /**
-     * Normal force magnitude (N), ≥ 0.
-     */
-    double normal_force;
-    /**
-     * Tangential (friction) force (N), signed along the contact tangent.
-     */
-    double tangential_force;
-} magpile_contact;
-
-/**
- * Success.
- */
-#define MAGPILE_OK 0
-
-/**
- * A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
- */
-#define MAGPILE_NULL_POINTER 1
-
-/**
- * A value is NaN, infinite, out of range or inconsistent (the message names it).
- */
-#define MAGPILE_INVALID_ARGUMENT 2
-
-/**
- * A particle would lie inside a wall, overlap the bottom, or lie outside the domain
- * (`MAGPILE_DOMAIN_DIAMETERS`).
- */
-#define MAGPILE_OUTSIDE_BOX 3
-
-/**
- * A particle would overlap a particle already there.
- */
-#define MAGPILE_OVERLAP 4
-
-/**
- * The simulation went numerically unstable; it refuses further steps.
- */
-#define MAGPILE_UNSTABLE 5
-
-/**
- * An earlier call panicked inside this simulation; it refuses further steps.
- */
-#define MAGPILE_POISONED 6
-
-/**
- * The caller's buffer is smaller than the needed length (which was written); nothing else was
- * written.
- */
-#define MAGPILE_BUFFER_TOO_SMALL 7
-
-/**
- * An internal error (a Rust panic) was caught at the boundary. Please report it.
- */
-#define MAGPILE_PANIC 8
-
-/**
- * No particle with the given id is in the system.
- */
-#define MAGPILE_NOT_FOUND 9
-
-/**
- * Not enough data for the measurement (no surface yet, too few avalanches or samples, or
- * the analysis was not enabled); the message says which.
- */
-#define MAGPILE_NO_DATA 10
-
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
+
+/**
+ * Static English text of a status code (never NULL; unknown codes get a generic text).
+ */
+const char *magpile_status_string(magpile_status status);
+
+/**
+ * Copies the message of the last failed call on this thread into `buf` (at most
+ * `capacity - 1` bytes of UTF-8, always NUL-terminated when `capacity > 0`) and returns the
+ * message's full length in bytes (without the NUL), so a caller can size a buffer with
+ * `magpile_last_error(NULL, 0)`. Empty if nothing failed yet. Works even when create failed.
+ *
+ * # Safety
+ * `buf` must be NULL or valid for `capacity` bytes.
+ */
+size_t magpile_last_error(char *buf, size_t capacity);
+
+/**
+ * Version of the library as `"MAJOR.MINOR.PATCH"` (static, never NULL).
+ */
+const char *magpile_version(void);
+
+/**
+ * Version of the library as `MAJOR * 10000 + MINOR * 100 + PATCH`; compare with
+ * `MAGPILE_VERSION_NUMBER` to check that header and library agree.
+ */
+uint32_t magpile_version_number(void);
 
 /**
  * Fills `*config` with the paper's set (a) at f = 0 (the defaults). `size` is
@@ -753,218 +823,6 @@ magpile_status magpile_config_paper(int32_t set,
  * `config` must be NULL or point to `size` writable bytes.
  */
 magpile_status magpile_config_empty(struct magpile_config *config, size_t size);
-
-/**
- * Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
- * alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
- * header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
- * at `magpile_config`).
- *
- * # Safety
- * `options` NULL or valid for `size` bytes.
- */
-magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options,
-                                                size_t size);
-
-/**
- * Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
- * the particle count and the surface every `sample_interval` steps and feeds every outflow
- * event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
- * too). Calling it again restarts the analysis.
- *
- * Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
- *
- * # Safety
- * `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
- */
-magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
-                                           const struct magpile_analysis_options *options);
-
-/**
- * Surface particles of the current state (ids, in the order of the surface line fit), the
- * angle of repose (degrees) and the roughness (mean diameters) — the paper's measurement
- * (weighted alpha shape with α = D̄², GENERAL mode, top-surface rule of
- * `magpile::measure::surface`). Any of `angle_deg`, `roughness_d` may be NULL; the id buffer
- * follows the buffer convention. `MAGPILE_NO_DATA` if the pile has no surface yet.
- *
- * # Safety
- * `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
- */
-magpile_status magpile_sim_get_surface(const struct magpile_sim *sim,
-                                       uint64_t *ids,
-                                       size_t capacity,
-                                       size_t *needed,
-                                       double *angle_deg,
-                                       double *roughness_d);
-
-/**
- * The running measurements since `magpile_sim_enable_analysis` (`MAGPILE_NO_DATA` if it was
- * not called). Unavailable values are NaN.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_analysis(const struct magpile_sim *sim,
-                                        struct magpile_analysis_summary *out);
-
-/**
- * The completed avalanches since the analysis was enabled, in time order (the one still
- * open is not included). Buffer convention. `MAGPILE_NO_DATA` without analysis.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
- */
-magpile_status magpile_sim_get_avalanches(const struct magpile_sim *sim,
-                                          struct magpile_avalanche *buffer,
-                                          size_t capacity,
-                                          size_t *needed);
-
-/**
- * Avalanches from a stream of outflow events (from magpile or any other code), events in
- * step order: consecutive events closer than `gap_threshold_steps` belong to one avalanche;
- * `time_step` (s) converts durations to seconds. Buffer convention.
- *
- * # Safety
- * `events` NULL (n = 0) or valid for `n`; `buffer` NULL or valid for `capacity`; `needed`
- * writable.
- */
-magpile_status magpile_avalanches_from_events(const struct magpile_outflow_event *events,
-                                              size_t n,
-                                              uint64_t gap_threshold_steps,
-                                              double time_step,
-                                              struct magpile_avalanche *buffer,
-                                              size_t capacity,
-                                              size_t *needed);
-
-/**
- * Log-binned size distribution P(s) of `n` avalanches (integer bins, `bins_per_decade` per
- * factor 10; density per particle). Buffer convention, in bins.
- *
- * # Safety
- * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
- */
-magpile_status magpile_size_distribution(const struct magpile_avalanche *avalanches,
-                                         size_t n,
-                                         double bins_per_decade,
-                                         struct magpile_histogram_bin *buffer,
-                                         size_t capacity,
-                                         size_t *needed);
-
-/**
- * Log-binned duration distribution P(τ) (density per second, conditional on τ > 0: the
- * zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
- *
- * # Safety
- * As `magpile_size_distribution`.
- */
-magpile_status magpile_duration_distribution(const struct magpile_avalanche *avalanches,
-                                             size_t n,
-                                             double bins_per_decade,
-                                             struct magpile_histogram_bin *buffer,
-                                             size_t capacity,
-                                             size_t *needed);
-
-/**
- * Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = 0) or duration (`durations` = 1)
- * distribution of the avalanches, by Poisson maximum likelihood on the log-binned
- * histogram, with standard errors from the Fisher matrix.
- *
- * # Safety
- * `avalanches` valid for `n`; `out` writable.
- */
-magpile_status magpile_fit_stretched_exponential(const struct magpile_avalanche *avalanches,
-                                                 size_t n,
-                                                 int32_t durations,
-                                                 double bins_per_decade,
-                                                 struct magpile_stretched_exponential *out);
-
-/**
- * Average avalanche flow (particles/s) and its standard error: the inverse slope of the mean
- * duration versus size over avalanches of at least `min_size` particles (2 recommended:
- * single-event avalanches have zero duration whatever the flow).
- *
- * # Safety
- * `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
- */
-magpile_status magpile_average_avalanche_flow(const struct magpile_avalanche *avalanches,
-                                              size_t n,
-                                              uint64_t min_size,
-                                              double *flow,
-                                              double *flow_error);
-
-/**
- * The average avalanche flow read as a ratio of sums over the avalanches of size ≥ 2
- * (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
- * `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
- * independent). The paper's "size / mean duration" can be read either way or as
- * `magpile_average_avalanche_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
- * another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
- * `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
- * nothing is written then.
- *
- * # Safety
- * `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
- */
-magpile_status magpile_avalanche_flow_ratio(const struct magpile_avalanche *avalanches,
-                                            size_t n,
-                                            int32_t count,
-                                            double *flow,
-                                            double *flow_error);
-
-/**
- * Mean duration per avalanche size. Buffer convention, one entry per size present.
- *
- * # Safety
- * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
- */
-magpile_status magpile_mean_duration_per_size(const struct magpile_avalanche *avalanches,
-                                              size_t n,
-                                              struct magpile_size_duration *buffer,
-                                              size_t capacity,
-                                              size_t *needed);
-
-/**
- * Scaling collapse: rescales `n` histogram bins by P(x, f) = f^{−β} Q(x/f^β) into `out`
- * (`n` bins: centre and edges divided by f^β, density and error multiplied by f^β). The
- * paper: β = 1 for sizes (1 < f < 7), β = 1/2 for durations (7 < f < 25).
- *
- * # Safety
- * `bins` valid for `n`; `out` valid for `n` writes.
- */
-magpile_status magpile_rescale_distribution(const struct magpile_histogram_bin *bins,
-                                            size_t n,
-                                            double force_ratio,
-                                            double beta,
-                                            struct magpile_histogram_bin *out);
-
-/**
- * The surface analysis on a snapshot from any code: `n` disks as `xyr` = x0, y0, r0, x1, …
- * (m), optional `frozen` flags (0/1, may be NULL), the box (left wall at x = 0, bottom at
- * y = 0 of length `bottom_length` m), alpha (m², `use_paper_alpha` = 1 for D̄²) and mode.
- * Writes the indices (0-based, into the input) of the boundary vertices of the alpha shape
- * (`boundary`, buffer convention, may be NULL with capacity 0), of the top-surface particles
- * (`surface`, same), the angle of repose (degrees) and roughness (mean diameters).
- * `MAGPILE_NO_DATA` if there is no surface (the boundary is still written).
- *
- * # Safety
- * `xyr` valid for 3n reads; `frozen` NULL or valid for n; buffers per the convention;
- * `angle_deg`, `roughness_d` NULL or writable.
- */
-magpile_status magpile_surface_analyze(const double *xyr,
-                                       size_t n,
-                                       const int32_t *frozen,
-                                       double bottom_length,
-                                       double alpha,
-                                       int32_t use_paper_alpha,
-                                       int32_t mode,
-                                       uint64_t *boundary,
-                                       size_t boundary_capacity,
-                                       size_t *boundary_needed,
-                                       uint64_t *surface,
-                                       size_t surface_capacity,
-                                       size_t *surface_needed,
-                                       double *angle_deg,
-                                       double *roughness_d);
 
 /**
  * Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
@@ -1315,27 +1173,27 @@ magpile_status magpile_sim_get_particle(const struct magpile_sim *sim,
  * # Safety
  * `out` NULL or writable.
  */
-magpile_status magpile_damping_for_restitution(double restitution,
-                                               double speed,
-                                               double diameter,
-                                               double density,
-                                               double youngs_modulus,
-                                               double poisson_ratio,
-                                               double *out);
+magpile_status magpile_contact_damping_for_restitution(double restitution,
+                                                       double speed,
+                                                       double diameter,
+                                                       double density,
+                                                       double youngs_modulus,
+                                                       double poisson_ratio,
+                                                       double *out);
 
 /**
  * The restitution (dimensionless) of a collision with effective stiffness `stiffness`
  * (N/m^{3/2}), effective mass (kg), damping constant A (s) and relative impact speed (m/s),
- * from the same ODE solved by RK4. The inverse of `magpile_damping_for_restitution`.
+ * from the same ODE solved by RK4. The inverse of `magpile_contact_damping_for_restitution`.
  *
  * # Safety
  * `out` NULL or writable.
  */
-magpile_status magpile_restitution(double stiffness,
-                                   double effective_mass,
-                                   double damping_constant,
-                                   double speed,
-                                   double *out);
+magpile_status magpile_contact_restitution(double stiffness,
+                                           double effective_mass,
+                                           double damping_constant,
+                                           double speed,
+                                           double *out);
 
 /**
  * The Hertz stiffness k (N/m^{3/2}) of the elastic normal force F = k·δ^{3/2} the simulation
@@ -1354,31 +1212,217 @@ magpile_status magpile_contact_stiffness(const struct magpile_config *config,
                                          double *k);
 
 /**
- * Static English text of a status code (never NULL; unknown codes get a generic text).
- */
-const char *magpile_status_string(magpile_status status);
-
-/**
- * Copies the message of the last failed call on this thread into `buf` (at most
- * `capacity - 1` bytes of UTF-8, always NUL-terminated when `capacity > 0`) and returns the
- * message's full length in bytes (without the NUL), so a caller can size a buffer with
- * `magpile_last_error(NULL, 0)`. Empty if nothing failed yet. Works even when create failed.
+ * Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
+ * alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
+ * header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
+ * at `magpile_config`).
  *
  * # Safety
- * `buf` must be NULL or valid for `capacity` bytes.
+ * `options` NULL or valid for `size` bytes.
  */
-size_t magpile_last_error(char *buf, size_t capacity);
+magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options,
+                                                size_t size);
 
 /**
- * Version of the library as `"MAJOR.MINOR.PATCH"` (static, never NULL).
+ * Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
+ * the particle count and the surface every `sample_interval` steps and feeds every outflow
+ * event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
+ * too). Calling it again restarts the analysis.
+ *
+ * Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
  */
-const char *magpile_version(void);
+magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
+                                           const struct magpile_analysis_options *options);
 
 /**
- * Version of the library as `MAJOR * 10000 + MINOR * 100 + PATCH`; compare with
- * `MAGPILE_VERSION_NUMBER` to check that header and library agree.
+ * Surface particles of the current state (ids, in the order of the surface line fit), the
+ * angle of repose (degrees) and the roughness (mean diameters) — the paper's measurement
+ * (weighted alpha shape with α = D̄², GENERAL mode, top-surface rule of
+ * `magpile::measure::surface`). Any of `angle_deg`, `roughness_d` may be NULL; the id buffer
+ * follows the buffer convention. `MAGPILE_NO_DATA` if the pile has no surface yet.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
  */
-uint32_t magpile_version_number(void);
+magpile_status magpile_sim_get_surface(const struct magpile_sim *sim,
+                                       uint64_t *ids,
+                                       size_t capacity,
+                                       size_t *needed,
+                                       double *angle_deg,
+                                       double *roughness_d);
+
+/**
+ * The running measurements since `magpile_sim_enable_analysis` (`MAGPILE_NO_DATA` if it was
+ * not called). Unavailable values are NaN.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_analysis(const struct magpile_sim *sim,
+                                        struct magpile_analysis_summary *out);
+
+/**
+ * The completed avalanches since the analysis was enabled, in time order (the one still
+ * open is not included). Buffer convention. `MAGPILE_NO_DATA` without analysis.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_sim_get_avalanches(const struct magpile_sim *sim,
+                                          struct magpile_avalanche *buffer,
+                                          size_t capacity,
+                                          size_t *needed);
+
+/**
+ * Avalanches from a stream of outflow events (from magpile or any other code), events in
+ * step order: consecutive events closer than `gap_threshold_steps` belong to one avalanche;
+ * `time_step` (s) converts durations to seconds. Buffer convention.
+ *
+ * # Safety
+ * `events` NULL (n = 0) or valid for `n`; `buffer` NULL or valid for `capacity`; `needed`
+ * writable.
+ */
+magpile_status magpile_avalanches_from_events(const struct magpile_outflow_event *events,
+                                              size_t n,
+                                              uint64_t gap_threshold_steps,
+                                              double time_step,
+                                              struct magpile_avalanche *buffer,
+                                              size_t capacity,
+                                              size_t *needed);
+
+/**
+ * Log-binned size distribution P(s) of `n` avalanches (integer bins, `bins_per_decade` per
+ * factor 10; density per particle). Buffer convention, in bins.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_avalanches_size_distribution(const struct magpile_avalanche *avalanches,
+                                                    size_t n,
+                                                    double bins_per_decade,
+                                                    struct magpile_histogram_bin *buffer,
+                                                    size_t capacity,
+                                                    size_t *needed);
+
+/**
+ * Log-binned duration distribution P(τ) (density per second, conditional on τ > 0: the
+ * zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
+ *
+ * # Safety
+ * As `magpile_avalanches_size_distribution`.
+ */
+magpile_status magpile_avalanches_duration_distribution(const struct magpile_avalanche *avalanches,
+                                                        size_t n,
+                                                        double bins_per_decade,
+                                                        struct magpile_histogram_bin *buffer,
+                                                        size_t capacity,
+                                                        size_t *needed);
+
+/**
+ * Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = `MAGPILE_DISTRIBUTION_SIZE`) or
+ * duration (`MAGPILE_DISTRIBUTION_DURATION`)
+ * distribution of the avalanches, by Poisson maximum likelihood on the log-binned
+ * histogram, with standard errors from the Fisher matrix.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `out` writable.
+ */
+magpile_status magpile_avalanches_fit_stretched_exponential(const struct magpile_avalanche *avalanches,
+                                                            size_t n,
+                                                            int32_t durations,
+                                                            double bins_per_decade,
+                                                            struct magpile_stretched_exponential *out);
+
+/**
+ * Average avalanche flow (particles/s) and its standard error: the inverse slope of the mean
+ * duration versus size over avalanches of at least `min_size` particles (2 recommended:
+ * single-event avalanches have zero duration whatever the flow).
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
+ */
+magpile_status magpile_avalanches_average_flow(const struct magpile_avalanche *avalanches,
+                                               size_t n,
+                                               uint64_t min_size,
+                                               double *flow,
+                                               double *flow_error);
+
+/**
+ * The average avalanche flow read as a ratio of sums over the avalanches of size ≥ 2
+ * (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
+ * `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
+ * independent). The paper's "size / mean duration" can be read either way or as
+ * `magpile_avalanches_average_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
+ * another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
+ * `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
+ * nothing is written then.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
+ */
+magpile_status magpile_avalanches_flow_ratio(const struct magpile_avalanche *avalanches,
+                                             size_t n,
+                                             int32_t count,
+                                             double *flow,
+                                             double *flow_error);
+
+/**
+ * Mean duration per avalanche size. Buffer convention, one entry per size present.
+ *
+ * # Safety
+ * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
+ */
+magpile_status magpile_avalanches_mean_duration_per_size(const struct magpile_avalanche *avalanches,
+                                                         size_t n,
+                                                         struct magpile_size_duration *buffer,
+                                                         size_t capacity,
+                                                         size_t *needed);
+
+/**
+ * Scaling collapse: rescales `n` histogram bins by P(x, f) = f^{−β} Q(x/f^β) into `out`
+ * (`n` bins: centre and edges divided by f^β, density and error multiplied by f^β). The
+ * paper: β = 1 for sizes (1 < f < 7), β = 1/2 for durations (7 < f < 25).
+ *
+ * # Safety
+ * `bins` valid for `n`; `out` valid for `n` writes.
+ */
+magpile_status magpile_histogram_rescale(const struct magpile_histogram_bin *bins,
+                                         size_t n,
+                                         double force_ratio,
+                                         double beta,
+                                         struct magpile_histogram_bin *out);
+
+/**
+ * The surface analysis on a snapshot from any code: `n` disks as `xyr` = x0, y0, r0, x1, …
+ * (m), optional `frozen` flags (0/1, may be NULL), the box (left wall at x = 0, bottom at
+ * y = 0 of length `bottom_length` m), alpha (m², `use_paper_alpha` = 1 for D̄²) and mode.
+ * Writes the indices (0-based, into the input) of the boundary vertices of the alpha shape
+ * (`boundary`, buffer convention, may be NULL with capacity 0), of the top-surface particles
+ * (`surface`, same), the angle of repose (degrees) and roughness (mean diameters).
+ * `MAGPILE_NO_DATA` if there is no surface (the boundary is still written).
+ *
+ * # Safety
+ * `xyr` valid for 3n reads; `frozen` NULL or valid for n; buffers per the convention;
+ * `angle_deg`, `roughness_d` NULL or writable.
+ */
+magpile_status magpile_surface_analyze(const double *xyr,
+                                       size_t n,
+                                       const int32_t *frozen,
+                                       double bottom_length,
+                                       double alpha,
+                                       int32_t use_paper_alpha,
+                                       int32_t mode,
+                                       uint64_t *boundary,
+                                       size_t boundary_capacity,
+                                       size_t *boundary_needed,
+                                       uint64_t *surface,
+                                       size_t surface_capacity,
+                                       size_t *surface_needed,
+                                       double *angle_deg,
+                                       double *roughness_d);
 
 #ifdef __cplusplus
 }  // extern "C"

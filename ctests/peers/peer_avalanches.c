@@ -23,7 +23,7 @@
  * Observables of one run, each over the avalanches of the window: their number, the mean size
  * (grains), the share of single-grain avalanches, the mean duration of those of two grains or
  * more (ms), and the average avalanche flow read as sum(s - 1)/sum(tau) over them (1/s,
- * magpile_avalanche_flow_ratio). The LAMMPS case "lammps-gs" shares magpile's contact law,
+ * magpile_avalanches_flow_ratio). The LAMMPS case "lammps-gs" shares magpile's contact law,
  * walls, sticky bottom, insertion and removal rules; it differs in the slip damping's
  * dependence on the contact radius (matched at a resting contact), its single damping eta for
  * all grain sizes and the random streams (docs/peers.md). So its run is compared two-sided
@@ -80,7 +80,7 @@ static int observe(size_t n, uint64_t gap, double dt, uint64_t from, double q[NQ
     q[2] = single / (double)nw;
     q[3] = multi > 0 ? 1e3 * duration / multi : NAN;
     double flow = NAN;
-    OK(magpile_avalanche_flow_ratio(w, nw, MAGPILE_FLOW_GAPS, &flow, NULL));
+    OK(magpile_avalanches_flow_ratio(w, nw, MAGPILE_FLOW_GAPS, &flow, NULL));
     q[4] = flow;
     return 1;
 }

@@ -28,6 +28,14 @@ pub const MAGPILE_DIPOLE_UPDATE_EXACT: i32 = 0;
 /// Dipole update `bounded` (the default): every pair force evaluated at positions within
 /// `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther.
 pub const MAGPILE_DIPOLE_UPDATE_BOUNDED: i32 = 1;
+/// `calibrate_damping` = 0: the explicit `damping_constant` is used.
+pub const MAGPILE_DAMPING_EXPLICIT: i32 = 0;
+/// `calibrate_damping` = 1 (the default): A is calibrated from `restitution`.
+pub const MAGPILE_DAMPING_CALIBRATED: i32 = 1;
+/// `left_wall` = 0: no left wall.
+pub const MAGPILE_LEFT_WALL_NONE: i32 = 0;
+/// `left_wall` = 1 (the default): a frictional wall at x = 0.
+pub const MAGPILE_LEFT_WALL_FRICTIONAL: i32 = 1;
 /// The paper's set (a): fired insertion, no side walls.
 pub const MAGPILE_SET_A: i32 = 0;
 /// The paper's set (b): gentle insertion, no side walls.
@@ -110,7 +118,8 @@ pub struct magpile_config {
     /// 1 (the defaults): A is calibrated from `restitution` at `restitution_speed` and
     /// `damping_constant` must be 0; 0: `damping_constant` is used.
     pub calibrate_damping: i32,
-    /// 1: frictional left wall at x = 0; 0: none.
+    /// `MAGPILE_LEFT_WALL_FRICTIONAL` (1): frictional left wall at x = 0;
+    /// `MAGPILE_LEFT_WALL_NONE` (0): none.
     pub left_wall: i32,
     /// `MAGPILE_BOTTOM_NONE`, `_STICKY` or `_ELASTIC` (bottom on y = 0, 0 ≤ x ≤ L).
     pub bottom_mode: i32,

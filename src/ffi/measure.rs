@@ -22,6 +22,15 @@ use crate::observe::{ObserverOptions, PileObserver, Snapshot};
 pub const MAGPILE_ALPHA_GENERAL: i32 = 0;
 /// Alpha-shape mode REGULARIZED (only edges bounding interior faces).
 pub const MAGPILE_ALPHA_REGULARIZED: i32 = 1;
+/// `use_paper_alpha` = 0: the given `alpha` is used.
+pub const MAGPILE_ALPHA_GIVEN: i32 = 0;
+/// `use_paper_alpha` = 1: alpha = (mean diameter)², the paper's choice.
+pub const MAGPILE_ALPHA_PAPER: i32 = 1;
+/// `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the size distribution.
+pub const MAGPILE_DISTRIBUTION_SIZE: i32 = 0;
+/// `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the duration
+/// distribution.
+pub const MAGPILE_DISTRIBUTION_DURATION: i32 = 1;
 /// Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
 pub const MAGPILE_FLOW_GAPS: i32 = 0;
 /// Flow reading Σs/Στ: the grains per unit duration.
@@ -40,7 +49,8 @@ pub struct magpile_analysis_options {
     pub gap_threshold_steps: u64,
     /// Alpha of the weighted alpha shape (m²); used only if `use_paper_alpha` is 0.
     pub alpha: f64,
-    /// 1: alpha = (mean diameter)², the paper's choice; 0: `alpha` is used.
+    /// `MAGPILE_ALPHA_PAPER` (1): alpha = (mean diameter)², the paper's choice;
+    /// `MAGPILE_ALPHA_GIVEN` (0): `alpha` is used.
     pub use_paper_alpha: i32,
     /// `MAGPILE_ALPHA_GENERAL` or `MAGPILE_ALPHA_REGULARIZED`.
     pub mode: i32,
@@ -553,7 +563,7 @@ pub unsafe extern "C" fn magpile_avalanches_from_events(
 /// # Safety
 /// `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_size_distribution(
+pub unsafe extern "C" fn magpile_avalanches_size_distribution(
     avalanches: *const magpile_avalanche,
     n: usize,
     bins_per_decade: f64,
@@ -577,9 +587,9 @@ pub unsafe extern "C" fn magpile_size_distribution(
 /// zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
 ///
 /// # Safety
-/// As `magpile_size_distribution`.
+/// As `magpile_avalanches_size_distribution`.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_duration_distribution(
+pub unsafe extern "C" fn magpile_avalanches_duration_distribution(
     avalanches: *const magpile_avalanche,
     n: usize,
     bins_per_decade: f64,
@@ -599,14 +609,15 @@ pub unsafe extern "C" fn magpile_duration_distribution(
     )
 }
 
-/// Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = 0) or duration (`durations` = 1)
+/// Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = `MAGPILE_DISTRIBUTION_SIZE`) or
+/// duration (`MAGPILE_DISTRIBUTION_DURATION`)
 /// distribution of the avalanches, by Poisson maximum likelihood on the log-binned
 /// histogram, with standard errors from the Fisher matrix.
 ///
 /// # Safety
 /// `avalanches` valid for `n`; `out` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_fit_stretched_exponential(
+pub unsafe extern "C" fn magpile_avalanches_fit_stretched_exponential(
     avalanches: *const magpile_avalanche,
     n: usize,
     durations: i32,
@@ -658,7 +669,7 @@ unsafe fn write_flow(flow: *mut f64, flow_error: *mut f64, value: f64, error: f6
 /// # Safety
 /// `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_average_avalanche_flow(
+pub unsafe extern "C" fn magpile_avalanches_average_flow(
     avalanches: *const magpile_avalanche,
     n: usize,
     min_size: u64,
@@ -681,7 +692,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
 /// (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
 /// `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
 /// independent). The paper's "size / mean duration" can be read either way or as
-/// `magpile_average_avalanche_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
+/// `magpile_avalanches_average_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
 /// another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
 /// `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
 /// nothing is written then.
@@ -689,7 +700,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
 /// # Safety
 /// `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
+pub unsafe extern "C" fn magpile_avalanches_flow_ratio(
     avalanches: *const magpile_avalanche,
     n: usize,
     count: i32,
@@ -722,7 +733,7 @@ pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
 /// # Safety
 /// `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_mean_duration_per_size(
+pub unsafe extern "C" fn magpile_avalanches_mean_duration_per_size(
     avalanches: *const magpile_avalanche,
     n: usize,
     buffer: *mut magpile_size_duration,
@@ -761,7 +772,7 @@ pub unsafe extern "C" fn magpile_mean_duration_per_size(
 /// # Safety
 /// `bins` valid for `n`; `out` valid for `n` writes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_rescale_distribution(
+pub unsafe extern "C" fn magpile_histogram_rescale(
     bins: *const magpile_histogram_bin,
     n: usize,
     force_ratio: f64,

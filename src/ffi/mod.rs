@@ -8,10 +8,16 @@
 //! * no panic crosses the boundary: a panic becomes `MAGPILE_PANIC` and poisons the simulation;
 //! * a thread-local message describes the last failure on the calling thread.
 
-mod config;
-mod measure;
-mod sim;
+// Declared in the header's order (cbindgen keeps the order of the modules within each kind
+// of item; blank lines keep rustfmt from sorting them): status and version, configuration,
+// simulation, measurement.
 mod status;
+
+mod config;
+
+mod sim;
+
+mod measure;
 
 pub use config::*;
 pub use measure::*;

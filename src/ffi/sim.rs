@@ -883,7 +883,7 @@ pub unsafe extern "C" fn magpile_sim_get_particle(
 /// # Safety
 /// `out` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_damping_for_restitution(
+pub unsafe extern "C" fn magpile_contact_damping_for_restitution(
     restitution: f64,
     speed: f64,
     diameter: f64,
@@ -917,12 +917,12 @@ pub unsafe extern "C" fn magpile_damping_for_restitution(
 
 /// The restitution (dimensionless) of a collision with effective stiffness `stiffness`
 /// (N/m^{3/2}), effective mass (kg), damping constant A (s) and relative impact speed (m/s),
-/// from the same ODE solved by RK4. The inverse of `magpile_damping_for_restitution`.
+/// from the same ODE solved by RK4. The inverse of `magpile_contact_damping_for_restitution`.
 ///
 /// # Safety
 /// `out` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_restitution(
+pub unsafe extern "C" fn magpile_contact_restitution(
     stiffness: f64,
     effective_mass: f64,
     damping_constant: f64,

@@ -12,30 +12,30 @@ use crate::Error;
 pub type magpile_status = i32;
 
 /// Success.
-pub const MAGPILE_OK: magpile_status = 0;
+pub const MAGPILE_OK: i32 = 0;
 /// A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
-pub const MAGPILE_NULL_POINTER: magpile_status = 1;
+pub const MAGPILE_NULL_POINTER: i32 = 1;
 /// A value is NaN, infinite, out of range or inconsistent (the message names it).
-pub const MAGPILE_INVALID_ARGUMENT: magpile_status = 2;
+pub const MAGPILE_INVALID_ARGUMENT: i32 = 2;
 /// A particle would lie inside a wall, overlap the bottom, or lie outside the domain
 /// (`MAGPILE_DOMAIN_DIAMETERS`).
-pub const MAGPILE_OUTSIDE_BOX: magpile_status = 3;
+pub const MAGPILE_OUTSIDE_BOX: i32 = 3;
 /// A particle would overlap a particle already there.
-pub const MAGPILE_OVERLAP: magpile_status = 4;
+pub const MAGPILE_OVERLAP: i32 = 4;
 /// The simulation went numerically unstable; it refuses further steps.
-pub const MAGPILE_UNSTABLE: magpile_status = 5;
+pub const MAGPILE_UNSTABLE: i32 = 5;
 /// An earlier call panicked inside this simulation; it refuses further steps.
-pub const MAGPILE_POISONED: magpile_status = 6;
+pub const MAGPILE_POISONED: i32 = 6;
 /// The caller's buffer is smaller than the needed length (which was written); nothing else was
 /// written.
-pub const MAGPILE_BUFFER_TOO_SMALL: magpile_status = 7;
+pub const MAGPILE_BUFFER_TOO_SMALL: i32 = 7;
 /// An internal error (a Rust panic) was caught at the boundary. Please report it.
-pub const MAGPILE_PANIC: magpile_status = 8;
+pub const MAGPILE_PANIC: i32 = 8;
 /// No particle with the given id is in the system.
-pub const MAGPILE_NOT_FOUND: magpile_status = 9;
+pub const MAGPILE_NOT_FOUND: i32 = 9;
 /// Not enough data for the measurement (no surface yet, too few avalanches or samples, or
 /// the analysis was not enabled); the message says which.
-pub const MAGPILE_NO_DATA: magpile_status = 10;
+pub const MAGPILE_NO_DATA: i32 = 10;
 
 /// Major version of this header (must agree with `magpile_version_number()` at run time).
 pub const MAGPILE_VERSION_MAJOR: u32 = 0;
