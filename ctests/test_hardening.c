@@ -162,6 +162,16 @@ int main(int argc, char **argv) {
                    magpile_contact_damping_for_restitution(0.86, 0.5, 0.8e-3, 7500, 1.5e7, -1.0, &a));
     }
 
+    /* Found by the fuzzer: the average flow of avalanches with sizes near 2^64 was OK with a
+     * NaN error. */
+    SECTION(4) {
+        magpile_avalanche big[4];
+        for (int i = 0; i < 4; i++) big[i] = avalanche(1000u * i, UINT64_MAX / (2 + i), 1 + i);
+        double flow = 0, err = 0;
+        magpile_status s = magpile_avalanches_average_flow(big, 4, 2, &flow, &err);
+        CHECK(s != MAGPILE_OK || (isfinite(flow) && isfinite(err)));
+    }
+
     /* Found by the fuzzer: 2^31 - 1 diameter draws made every insertion take seconds. */
     SECTION(4) {
         magpile_config c;

@@ -553,7 +553,8 @@ pub struct AvalancheFlow {
 ///
 /// # Errors
 /// [`StatsError::TooFewPoints`] for fewer than 3 avalanches in range;
-/// [`StatsError::Degenerate`] if all have the same size or the slope is not positive.
+/// [`StatsError::Degenerate`] if all have the same size, the slope is not positive, or the
+/// flow or its error is not finite.
 pub fn average_avalanche_flow(
     avalanches: &[Avalanche],
     min_size: u64,
@@ -576,9 +577,15 @@ pub fn average_avalanche_flow(
             "mean duration does not grow with size",
         ));
     }
+    let flow_std_error_per_s = fit.slope_std_error / (fit.slope * fit.slope);
+    if !(1.0 / fit.slope).is_finite() || !flow_std_error_per_s.is_finite() {
+        return Err(StatsError::Degenerate(
+            "the fitted flow or its error is not finite (sizes or durations out of range)",
+        ));
+    }
     Ok(AvalancheFlow {
         flow_per_s: 1.0 / fit.slope,
-        flow_std_error_per_s: fit.slope_std_error / (fit.slope * fit.slope),
+        flow_std_error_per_s,
         intercept_s: fit.intercept,
         intercept_std_error_s: fit.intercept_std_error,
         avalanches_used: s.len(),
