@@ -1,6 +1,8 @@
 /* The queries a harness comparing codes needs (torques, contact stiffness, one grain's force
  * and torque, queries on a const handle) and the walls: rigid walls (wall_youngs_modulus =
- * INFINITY), grains placed exactly in contact, grains placed on the sticky bottom. */
+ * INFINITY), grains placed exactly in contact, grains placed on the sticky bottom (frozen by
+ * the first step: freezing them at once changed the static-pile benchmark against LAMMPS,
+ * ctests/peers/peer_static.c, so it was not done). */
 #include <string.h>
 
 #include "check.h"
@@ -105,6 +107,7 @@ int main(void) {
     OK(magpile_sim_add_particle(sim, 0.01, r + D, 0, 0, 0, D, &top)); /* on top of a */
     int32_t frozen[8];
     uint64_t ids[8];
+    OK(magpile_sim_step(sim, 1)); /* the sticky bottom freezes what touches it, each step */
     OK(magpile_sim_get_frozen(sim, frozen, 8, &needed));
     OK(magpile_sim_get_ids(sim, ids, 8, &needed));
     for (size_t i = 0; i < needed; i++) CHECK(frozen[i] == (ids[i] == a || ids[i] == b));

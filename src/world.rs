@@ -285,7 +285,8 @@ impl World {
     ///
     /// Contact is allowed, with a tolerance of [`PLACEMENT_TOLERANCE`] of the radius (or of the
     /// sum of radii) for rounding: a grain placed touching the wall, the bottom or another
-    /// grain is accepted. A grain placed touching the sticky bottom is frozen at once.
+    /// grain is accepted (one touching the sticky bottom freezes at the end of the first step,
+    /// as every grain touching it).
     pub fn add_particle(&mut self, s: ParticleSpec) -> Result<ParticleId> {
         validate_grain([s.x, s.y, s.vx, s.vy, s.omega], s.diameter)?;
         let r = 0.5 * s.diameter;
@@ -313,12 +314,7 @@ impl World {
                 )));
             }
         }
-        let id = self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter);
-        if self.cfg.bottom == BottomMode::Sticky && bottom_overlap >= -tol {
-            let i = self.p.len() - 1;
-            self.p.freeze(i);
-        }
-        Ok(id)
+        Ok(self.push_grain(s.x, s.y, s.vx, s.vy, s.omega, s.diameter))
     }
 
     /// Builds a world from a snapshot of grains, e.g. one taken with [`World::particles`] or

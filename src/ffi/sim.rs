@@ -215,7 +215,7 @@ pub const MAGPILE_DOMAIN_DIAMETERS: i32 = 10_000;
 /// diameters, or a speed (or rim speed |ω|·d/2) above `max_speed`. Contact
 /// is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
 /// relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
-/// bottom is frozen at once.
+/// bottom freezes at the end of the next step, as every grain touching it.
 ///
 /// # Safety
 /// `sim` a live handle or NULL; `id` NULL or writable.
