@@ -41,6 +41,17 @@ module magpile
   integer(c_int32_t), parameter :: MAGPILE_SET_C = 2
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_EXACT = 0
   integer(c_int32_t), parameter :: MAGPILE_DIPOLE_UPDATE_BOUNDED = 1
+  integer(c_int32_t), parameter :: MAGPILE_DOMAIN_DIAMETERS = 10000
+  integer(c_int32_t), parameter :: MAGPILE_CONTACT_PAIR = 0
+  integer(c_int32_t), parameter :: MAGPILE_CONTACT_WALL = 1
+  integer(c_int32_t), parameter :: MAGPILE_DAMPING_EXPLICIT = 0
+  integer(c_int32_t), parameter :: MAGPILE_DAMPING_CALIBRATED = 1
+  integer(c_int32_t), parameter :: MAGPILE_LEFT_WALL_NONE = 0
+  integer(c_int32_t), parameter :: MAGPILE_LEFT_WALL_FRICTIONAL = 1
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_GIVEN = 0
+  integer(c_int32_t), parameter :: MAGPILE_ALPHA_PAPER = 1
+  integer(c_int32_t), parameter :: MAGPILE_DISTRIBUTION_SIZE = 0
+  integer(c_int32_t), parameter :: MAGPILE_DISTRIBUTION_DURATION = 1
 
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MAJOR = 0
   integer(c_int32_t), parameter :: MAGPILE_VERSION_MINOR = 3
@@ -190,21 +201,25 @@ module magpile
   end type magpile_simulation
 
   interface
-    function magpile_config_default(config) bind(c, name="magpile_config_default")
-      import :: c_int32_t, magpile_config
+    ! size: c_sizeof(config), the size of this module's magpile_config (the ABI rule).
+    function magpile_config_default(config, size) bind(c, name="magpile_config_default")
+      import :: c_int32_t, c_size_t, magpile_config
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_default
     end function
-    function magpile_config_paper(set, force_ratio, config) bind(c, name="magpile_config_paper")
-      import :: c_int32_t, c_double, magpile_config
+    function magpile_config_paper(set, force_ratio, config, size) bind(c, name="magpile_config_paper")
+      import :: c_int32_t, c_double, c_size_t, magpile_config
       integer(c_int32_t), value :: set
       real(c_double), value :: force_ratio
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_paper
     end function
-    function magpile_config_empty(config) bind(c, name="magpile_config_empty")
-      import :: c_int32_t, magpile_config
+    function magpile_config_empty(config, size) bind(c, name="magpile_config_empty")
+      import :: c_int32_t, c_size_t, magpile_config
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_config_empty
     end function
     function magpile_sim_create(config, sim) bind(c, name="magpile_sim_create")
@@ -237,10 +252,11 @@ module magpile
       real(c_double), value :: f
       integer(c_int32_t) :: magpile_sim_set_force_ratio
     end function
-    function magpile_sim_get_config(sim, config) bind(c, name="magpile_sim_get_config")
-      import :: c_int32_t, c_ptr, magpile_config
+    function magpile_sim_get_config(sim, config, size) bind(c, name="magpile_sim_get_config")
+      import :: c_int32_t, c_ptr, c_size_t, magpile_config
       type(c_ptr), value :: sim
       type(magpile_config), intent(out) :: config
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_sim_get_config
     end function
     function magpile_sim_get_time(sim, out) bind(c, name="magpile_sim_get_time")
@@ -362,6 +378,21 @@ module magpile
       integer(c_size_t), intent(out) :: needed
       integer(c_int32_t) :: magpile_sim_get_forces
     end function
+    function magpile_sim_get_torques(sim, buffer, capacity, needed) bind(c, name="magpile_sim_get_torques")
+      import :: c_int32_t, c_ptr, c_size_t
+      type(c_ptr), value :: sim, buffer
+      integer(c_size_t), value :: capacity
+      integer(c_size_t), intent(out) :: needed
+      integer(c_int32_t) :: magpile_sim_get_torques
+    end function
+    function magpile_contact_stiffness(config, kind, d1, d2, k) bind(c, name="magpile_contact_stiffness")
+      import :: c_int32_t, c_double, magpile_config
+      type(magpile_config), intent(in) :: config
+      integer(c_int32_t), value :: kind
+      real(c_double), value :: d1, d2
+      real(c_double), intent(out) :: k
+      integer(c_int32_t) :: magpile_contact_stiffness
+    end function
     function magpile_sim_get_frozen(sim, buffer, capacity, needed) bind(c, name="magpile_sim_get_frozen")
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: sim, buffer
@@ -385,32 +416,34 @@ module magpile
       integer(c_size_t), intent(out) :: taken, remaining
       integer(c_int32_t) :: magpile_sim_take_outflow
     end function
-    function magpile_sim_get_particle(sim, id, position, velocity, omega, diameter) &
-        bind(c, name="magpile_sim_get_particle")
+    function magpile_sim_get_particle(sim, id, position, velocity, omega, diameter, force, &
+        torque) bind(c, name="magpile_sim_get_particle")
       import :: c_int32_t, c_ptr, c_int64_t, c_double
       type(c_ptr), value :: sim
       integer(c_int64_t), value :: id
-      real(c_double), intent(out) :: position(2), velocity(2), omega, diameter
+      real(c_double), intent(out) :: position(2), velocity(2), omega, diameter, force(2), torque
       integer(c_int32_t) :: magpile_sim_get_particle
     end function
-    function magpile_damping_for_restitution(restitution, speed, diameter, density, &
-        youngs_modulus, poisson_ratio, out) bind(c, name="magpile_damping_for_restitution")
+    function magpile_contact_damping_for_restitution(restitution, speed, diameter, density, &
+        youngs_modulus, poisson_ratio, out) bind(c, name="magpile_contact_damping_for_restitution")
       import :: c_int32_t, c_double
       real(c_double), value :: restitution, speed, diameter, density, youngs_modulus, poisson_ratio
       real(c_double), intent(out) :: out
-      integer(c_int32_t) :: magpile_damping_for_restitution
+      integer(c_int32_t) :: magpile_contact_damping_for_restitution
     end function
-    function magpile_restitution(stiffness, effective_mass, damping_constant, speed, out) &
-        bind(c, name="magpile_restitution")
+    function magpile_contact_restitution(stiffness, effective_mass, damping_constant, speed, out) &
+        bind(c, name="magpile_contact_restitution")
       import :: c_int32_t, c_double
       real(c_double), value :: stiffness, effective_mass, damping_constant, speed
       real(c_double), intent(out) :: out
-      integer(c_int32_t) :: magpile_restitution
+      integer(c_int32_t) :: magpile_contact_restitution
     end function
     ! --- measurement ---
-    function magpile_analysis_options_default(options) bind(c, name="magpile_analysis_options_default")
-      import :: c_int32_t, magpile_analysis_options
+    function magpile_analysis_options_default(options, size) &
+        bind(c, name="magpile_analysis_options_default")
+      import :: c_int32_t, c_size_t, magpile_analysis_options
       type(magpile_analysis_options), intent(out) :: options
+      integer(c_size_t), value :: size
       integer(c_int32_t) :: magpile_analysis_options_default
     end function
     function magpile_sim_enable_analysis(sim, options) bind(c, name="magpile_sim_enable_analysis")
@@ -452,67 +485,67 @@ module magpile
       integer(c_size_t), intent(out) :: needed
       integer(c_int32_t) :: magpile_avalanches_from_events
     end function
-    function magpile_size_distribution(avalanches, n, bins_per_decade, buffer, capacity, needed) &
-        bind(c, name="magpile_size_distribution")
+    function magpile_avalanches_size_distribution(avalanches, n, bins_per_decade, buffer, capacity, needed) &
+        bind(c, name="magpile_avalanches_size_distribution")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       real(c_double), value :: bins_per_decade
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_size_distribution
+      integer(c_int32_t) :: magpile_avalanches_size_distribution
     end function
-    function magpile_duration_distribution(avalanches, n, bins_per_decade, buffer, capacity, &
-        needed) bind(c, name="magpile_duration_distribution")
+    function magpile_avalanches_duration_distribution(avalanches, n, bins_per_decade, buffer, capacity, &
+        needed) bind(c, name="magpile_avalanches_duration_distribution")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       real(c_double), value :: bins_per_decade
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_duration_distribution
+      integer(c_int32_t) :: magpile_avalanches_duration_distribution
     end function
-    function magpile_fit_stretched_exponential(avalanches, n, durations, bins_per_decade, out) &
-        bind(c, name="magpile_fit_stretched_exponential")
+    function magpile_avalanches_fit_stretched_exponential(avalanches, n, durations, bins_per_decade, out) &
+        bind(c, name="magpile_avalanches_fit_stretched_exponential")
       import :: c_int32_t, c_ptr, c_size_t, c_double, magpile_stretched_exponential
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int32_t), value :: durations
       real(c_double), value :: bins_per_decade
       type(magpile_stretched_exponential), intent(out) :: out
-      integer(c_int32_t) :: magpile_fit_stretched_exponential
+      integer(c_int32_t) :: magpile_avalanches_fit_stretched_exponential
     end function
-    function magpile_average_avalanche_flow(avalanches, n, min_size, flow, flow_error) &
-        bind(c, name="magpile_average_avalanche_flow")
+    function magpile_avalanches_average_flow(avalanches, n, min_size, flow, flow_error) &
+        bind(c, name="magpile_avalanches_average_flow")
       import :: c_int32_t, c_ptr, c_size_t, c_int64_t, c_double
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int64_t), value :: min_size
       real(c_double), intent(out) :: flow, flow_error
-      integer(c_int32_t) :: magpile_average_avalanche_flow
+      integer(c_int32_t) :: magpile_avalanches_average_flow
     end function
-    function magpile_avalanche_flow_ratio(avalanches, n, count, flow, flow_error) &
-        bind(c, name="magpile_avalanche_flow_ratio")
+    function magpile_avalanches_flow_ratio(avalanches, n, count, flow, flow_error) &
+        bind(c, name="magpile_avalanches_flow_ratio")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: avalanches
       integer(c_size_t), value :: n
       integer(c_int32_t), value :: count
       real(c_double), intent(out) :: flow, flow_error
-      integer(c_int32_t) :: magpile_avalanche_flow_ratio
+      integer(c_int32_t) :: magpile_avalanches_flow_ratio
     end function
-    function magpile_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
-        bind(c, name="magpile_mean_duration_per_size")
+    function magpile_avalanches_mean_duration_per_size(avalanches, n, buffer, capacity, needed) &
+        bind(c, name="magpile_avalanches_mean_duration_per_size")
       import :: c_int32_t, c_ptr, c_size_t
       type(c_ptr), value :: avalanches, buffer
       integer(c_size_t), value :: n, capacity
       integer(c_size_t), intent(out) :: needed
-      integer(c_int32_t) :: magpile_mean_duration_per_size
+      integer(c_int32_t) :: magpile_avalanches_mean_duration_per_size
     end function
-    function magpile_rescale_distribution(bins, n, force_ratio, beta, out) &
-        bind(c, name="magpile_rescale_distribution")
+    function magpile_histogram_rescale(bins, n, force_ratio, beta, out) &
+        bind(c, name="magpile_histogram_rescale")
       import :: c_int32_t, c_ptr, c_size_t, c_double
       type(c_ptr), value :: bins, out
       integer(c_size_t), value :: n
       real(c_double), value :: force_ratio, beta
-      integer(c_int32_t) :: magpile_rescale_distribution
+      integer(c_int32_t) :: magpile_histogram_rescale
     end function
     ! Surface analysis of a snapshot from any code: xyr(3, n) = x, y, r (m); frozen(n) 0/1 or
     ! c_null_ptr; boundary/surface index buffers are 0-based (C indices).

@@ -30,6 +30,84 @@
 #include <stdint.h>
 
 /**
+ * Success.
+ */
+#define MAGPILE_OK 0
+
+/**
+ * A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
+ */
+#define MAGPILE_NULL_POINTER 1
+
+/**
+ * A value is NaN, infinite, out of range or inconsistent (the message names it).
+ */
+#define MAGPILE_INVALID_ARGUMENT 2
+
+/**
+ * A particle would lie inside a wall, overlap the bottom, or lie outside the domain
+ * (`MAGPILE_DOMAIN_DIAMETERS`).
+ */
+#define MAGPILE_OUTSIDE_BOX 3
+
+/**
+ * A particle would overlap a particle already there.
+ */
+#define MAGPILE_OVERLAP 4
+
+/**
+ * The simulation went numerically unstable; it refuses further steps.
+ */
+#define MAGPILE_UNSTABLE 5
+
+/**
+ * An earlier call panicked inside this simulation; it refuses further steps.
+ */
+#define MAGPILE_POISONED 6
+
+/**
+ * The caller's buffer is smaller than the needed length (which was written); nothing else was
+ * written.
+ */
+#define MAGPILE_BUFFER_TOO_SMALL 7
+
+/**
+ * An internal error (a Rust panic) was caught at the boundary. Please report it.
+ */
+#define MAGPILE_PANIC 8
+
+/**
+ * No particle with the given id is in the system.
+ */
+#define MAGPILE_NOT_FOUND 9
+
+/**
+ * Not enough data for the measurement (no surface yet, too few avalanches or samples, or
+ * the analysis was not enabled); the message says which.
+ */
+#define MAGPILE_NO_DATA 10
+
+/**
+ * Major version of this header (must agree with `magpile_version_number()` at run time).
+ */
+#define MAGPILE_VERSION_MAJOR 0
+
+/**
+ * Minor version of this header.
+ */
+#define MAGPILE_VERSION_MINOR 3
+
+/**
+ * Patch version of this header.
+ */
+#define MAGPILE_VERSION_PATCH 0
+
+/**
+ * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
+ */
+#define MAGPILE_VERSION_NUMBER 300
+
+/**
  * Insertion mode `fired`: the grain reaches the pile with `impact_speed` (paper sets a, c).
  */
 #define MAGPILE_INSERTION_FIRED 0
@@ -87,6 +165,26 @@
 #define MAGPILE_DIPOLE_UPDATE_BOUNDED 1
 
 /**
+ * `calibrate_damping` = 0: the explicit `damping_constant` is used.
+ */
+#define MAGPILE_DAMPING_EXPLICIT 0
+
+/**
+ * `calibrate_damping` = 1 (the default): A is calibrated from `restitution`.
+ */
+#define MAGPILE_DAMPING_CALIBRATED 1
+
+/**
+ * `left_wall` = 0: no left wall.
+ */
+#define MAGPILE_LEFT_WALL_NONE 0
+
+/**
+ * `left_wall` = 1 (the default): a frictional wall at x = 0.
+ */
+#define MAGPILE_LEFT_WALL_FRICTIONAL 1
+
+/**
  * The paper's set (a): fired insertion, no side walls.
  */
 #define MAGPILE_SET_A 0
@@ -102,26 +200,6 @@
 #define MAGPILE_SET_C 2
 
 /**
- * Alpha-shape mode GENERAL (CGAL's default, the paper's choice).
- */
-#define MAGPILE_ALPHA_GENERAL 0
-
-/**
- * Alpha-shape mode REGULARIZED (only edges bounding interior faces).
- */
-#define MAGPILE_ALPHA_REGULARIZED 1
-
-/**
- * Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
- */
-#define MAGPILE_FLOW_GAPS 0
-
-/**
- * Flow reading Σs/Στ: the grains per unit duration.
- */
-#define MAGPILE_FLOW_GRAINS 1
-
-/**
  * `b` of a contact with the left wall.
  */
 #define MAGPILE_WALL_LEFT UINT64_MAX
@@ -132,24 +210,63 @@
 #define MAGPILE_WALL_BOTTOM (UINT64_MAX - 1)
 
 /**
- * Major version of this header (must agree with `magpile_version_number()` at run time).
+ * Half-width of the domain, in mean diameters: a grain is placed only with |x| and |y| at
+ * most this many mean diameters (8 m for the paper's grains) from the origin, where the
+ * left wall meets the bottom. (A grain far from all others, say at y = 1e20 m, would make
+ * the magnetic pair search's strips as tall as the whole system.)
  */
-#define MAGPILE_VERSION_MAJOR 0
+#define MAGPILE_DOMAIN_DIAMETERS 10000
 
 /**
- * Minor version of this header.
+ * `kind` of `magpile_contact_stiffness`: two grains.
  */
-#define MAGPILE_VERSION_MINOR 3
+#define MAGPILE_CONTACT_PAIR 0
 
 /**
- * Patch version of this header.
+ * `kind` of `magpile_contact_stiffness`: a grain on the left wall or the bottom.
  */
-#define MAGPILE_VERSION_PATCH 0
+#define MAGPILE_CONTACT_WALL 1
 
 /**
- * `MAJOR * 10000 + MINOR * 100 + PATCH` of this header.
+ * Alpha-shape mode GENERAL (CGAL's default, the paper's choice).
  */
-#define MAGPILE_VERSION_NUMBER 300
+#define MAGPILE_ALPHA_GENERAL 0
+
+/**
+ * Alpha-shape mode REGULARIZED (only edges bounding interior faces).
+ */
+#define MAGPILE_ALPHA_REGULARIZED 1
+
+/**
+ * `use_paper_alpha` = 0: the given `alpha` is used.
+ */
+#define MAGPILE_ALPHA_GIVEN 0
+
+/**
+ * `use_paper_alpha` = 1: alpha = (mean diameter)², the paper's choice.
+ */
+#define MAGPILE_ALPHA_PAPER 1
+
+/**
+ * `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the size distribution.
+ */
+#define MAGPILE_DISTRIBUTION_SIZE 0
+
+/**
+ * `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the duration
+ * distribution.
+ */
+#define MAGPILE_DISTRIBUTION_DURATION 1
+
+/**
+ * Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
+ */
+#define MAGPILE_FLOW_GAPS 0
+
+/**
+ * Flow reading Σs/Στ: the grains per unit duration.
+ */
+#define MAGPILE_FLOW_GRAINS 1
 
 /**
  * An opaque simulation. One thread at a time per simulation; a simulation may move between
@@ -164,14 +281,16 @@ typedef struct magpile_sim magpile_sim;
 typedef int32_t magpile_status;
 
 /**
- * Every model parameter, SI units. Fill it with `magpile_config_default` (or `_paper`,
- * `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only appended;
- * `struct_size` (set by the defaults functions) lets the library detect a program compiled
- * against a different header.
+ * Every model parameter, SI units. Fill it with `magpile_config_default(&c, sizeof c)` (or
+ * `_paper`, `_empty`), change fields, pass it to `magpile_sim_create`. New fields are only
+ * appended. ABI rule: the library reads and writes only the caller's `struct_size` bytes; a
+ * shorter struct (an older header) gets the defaults for the fields it lacks, a longer one (a
+ * newer header) is accepted only if its bytes beyond the library's fields are zero.
  */
 typedef struct magpile_config {
     /**
-     * `sizeof(magpile_config)`, set by the defaults functions (bytes).
+     * `sizeof(magpile_config)` of the caller's header (bytes), set by the defaults functions
+     * from their `size` argument.
      */
     uint64_t struct_size;
     /**
@@ -207,7 +326,8 @@ typedef struct magpile_config {
      */
     double poisson_ratio;
     /**
-     * Young modulus of the walls and bottom (Pa).
+     * Young modulus of the walls and bottom (Pa); `INFINITY` for rigid walls (the grain takes
+     * all the deformation: 1/E* = (1 − ν²)/E of the grain alone).
      */
     double wall_youngs_modulus;
     /**
@@ -215,7 +335,8 @@ typedef struct magpile_config {
      */
     double wall_poisson_ratio;
     /**
-     * Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0.
+     * Kuwabara–Kono damping constant A (s); used only when `calibrate_damping` is 0, and must
+     * be 0 (the defaults' value) when it is 1.
      */
     double damping_constant;
     /**
@@ -292,11 +413,13 @@ typedef struct magpile_config {
      */
     int32_t diameter_draws;
     /**
-     * 1: A is calibrated from `restitution` at `restitution_speed`; 0: `damping_constant` is used.
+     * 1 (the defaults): A is calibrated from `restitution` at `restitution_speed` and
+     * `damping_constant` must be 0; 0: `damping_constant` is used.
      */
     int32_t calibrate_damping;
     /**
-     * 1: frictional left wall at x = 0; 0: none.
+     * `MAGPILE_LEFT_WALL_FRICTIONAL` (1): frictional left wall at x = 0;
+     * `MAGPILE_LEFT_WALL_NONE` (0): none.
      */
     int32_t left_wall;
     /**
@@ -338,6 +461,86 @@ typedef struct magpile_config {
 } magpile_config;
 
 /**
+ * Energies of the current state (J).
+ */
+typedef struct magpile_energies {
+    /**
+     * Translational plus rotational kinetic energy of the mobile grains (J).
+     */
+    double kinetic;
+    /**
+     * Gravitational energy m·g·y, zero at y = 0 (J).
+     */
+    double gravitational;
+    /**
+     * Elastic energy stored in the Hertz contacts, (2/5)·k·δ^{5/2} each (J).
+     */
+    double elastic;
+    /**
+     * Dipole–dipole energy within the cutoff (J).
+     */
+    double magnetic;
+} magpile_energies;
+
+/**
+ * Counters of the insertion process.
+ */
+typedef struct magpile_insertion_stats {
+    /**
+     * Grains inserted so far.
+     */
+    uint64_t inserted;
+    /**
+     * Insertions that had to wait at least one step (the grain below was not at rest).
+     */
+    uint64_t postponed_insertions;
+    /**
+     * Steps of waiting, summed over all insertions.
+     */
+    uint64_t postponed_steps;
+    /**
+     * Fired grains raised above a grain in flight in their column (fired from above it).
+     */
+    uint64_t shifted_insertions;
+} magpile_insertion_stats;
+
+/**
+ * One contact of the last force evaluation, for force-chain pictures.
+ */
+typedef struct magpile_contact {
+    /**
+     * Id of the first grain.
+     */
+    uint64_t a;
+    /**
+     * Id of the second grain, or `MAGPILE_WALL_LEFT` / `MAGPILE_WALL_BOTTOM`.
+     */
+    uint64_t b;
+    /**
+     * Normal force magnitude (N), ≥ 0.
+     */
+    double normal_force;
+    /**
+     * Tangential (friction) force (N), signed along the contact tangent.
+     */
+    double tangential_force;
+} magpile_contact;
+
+/**
+ * One grain leaving the system.
+ */
+typedef struct magpile_outflow_event {
+    /**
+     * Id of the grain that left.
+     */
+    uint64_t id;
+    /**
+     * Step at the end of which it was removed.
+     */
+    uint64_t step;
+} magpile_outflow_event;
+
+/**
  * How a simulation measures itself once `magpile_sim_enable_analysis` is called.
  */
 typedef struct magpile_analysis_options {
@@ -359,7 +562,8 @@ typedef struct magpile_analysis_options {
      */
     double alpha;
     /**
-     * 1: alpha = (mean diameter)², the paper's choice; 0: `alpha` is used.
+     * `MAGPILE_ALPHA_PAPER` (1): alpha = (mean diameter)², the paper's choice;
+     * `MAGPILE_ALPHA_GIVEN` (0): `alpha` is used.
      */
     int32_t use_paper_alpha;
     /**
@@ -469,20 +673,6 @@ typedef struct magpile_avalanche {
 } magpile_avalanche;
 
 /**
- * One grain leaving the system.
- */
-typedef struct magpile_outflow_event {
-    /**
-     * Id of the grain that left.
-     */
-    uint64_t id;
-    /**
-     * Step at the end of which it was removed.
-     */
-    uint64_t step;
-} magpile_outflow_event;
-
-/**
  * One bin of a normalized, logarithmically binned distribution.
  */
 typedef struct magpile_histogram_bin {
@@ -567,172 +757,473 @@ typedef struct magpile_size_duration {
      */
     double mean_duration_s;
     /**
-     * Standard error of the mean (s).
+     * Standard error of the mean (s); 0 when `avalanches` is 1 (no spread to measure).
      */
     double std_error_s;
 } magpile_size_duration;
-
-/**
- * Energies of the current state (J).
- */
-typedef struct magpile_energies {
-    /**
-     * Translational plus rotational kinetic energy of the mobile grains (J).
-     */
-    double kinetic;
-    /**
-     * Gravitational energy m·g·y, zero at y = 0 (J).
-     */
-    double gravitational;
-    /**
-     * Elastic energy stored in the Hertz contacts, (2/5)·k·δ^{5/2} each (J).
-     */
-    double elastic;
-    /**
-     * Dipole–dipole energy within the cutoff (J).
-     */
-    double magnetic;
-} magpile_energies;
-
-/**
- * Counters of the insertion process.
- */
-typedef struct magpile_insertion_stats {
-    /**
-     * Grains inserted so far.
-     */
-    uint64_t inserted;
-    /**
-     * Insertions that had to wait at least one step (the grain below was not at rest).
-     */
-    uint64_t postponed_insertions;
-    /**
-     * Steps of waiting, summed over all insertions.
-     */
-    uint64_t postponed_steps;
-    /**
-     * Fired grains raised above a grain in flight in their column (fired from above it).
-     */
-    uint64_t shifted_insertions;
-} magpile_insertion_stats;
-
-/**
- * One contact of the last force evaluation, for force-chain pictures.
- */
-typedef struct magpile_contact {
-    /**
-     * Id of the first grain.
-     */
-    uint64_t a;
-    /**
-     * Id of the second grain, or `MAGPILE_WALL_LEFT` / `MAGPILE_WALL_BOTTOM`.
-     */
-    uint64_t b;
-    /**
-     * Normal force magnitude (N), ≥ 0.
-     */
-    double normal_force;
-    /**
-     * Tangential (friction) force (N), signed along the contact tangent.
-     */
-    double tangential_force;
-} magpile_contact;
-
-/**
- * Success.
- */
-#define MAGPILE_OK 0
-
-/**
- * A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
- */
-#define MAGPILE_NULL_POINTER 1
-
-/**
- * A value is NaN, infinite, out of range or inconsistent (the message names it).
- */
-#define MAGPILE_INVALID_ARGUMENT 2
-
-/**
- * A particle would lie inside a wall or touching the bottom.
- */
-#define MAGPILE_OUTSIDE_BOX 3
-
-/**
- * A particle would overlap a particle already there.
- */
-#define MAGPILE_OVERLAP 4
-
-/**
- * The simulation went numerically unstable; it refuses further steps.
- */
-#define MAGPILE_UNSTABLE 5
-
-/**
- * An earlier call panicked inside this simulation; it refuses further steps.
- */
-#define MAGPILE_POISONED 6
-
-/**
- * The caller's buffer is smaller than the needed length (which was written); nothing else was
- * written.
- */
-#define MAGPILE_BUFFER_TOO_SMALL 7
-
-/**
- * An internal error (a Rust panic) was caught at the boundary. Please report it.
- */
-#define MAGPILE_PANIC 8
-
-/**
- * No particle with the given id is in the system.
- */
-#define MAGPILE_NOT_FOUND 9
-
-/**
- * Not enough data for the measurement (no surface yet, too few avalanches or samples, or
- * the analysis was not enabled); the message says which.
- */
-#define MAGPILE_NO_DATA 10
 
 #ifdef __cplusplus
 extern "C" {
 #endif // __cplusplus
 
 /**
- * Fills `*config` with the paper's set (a) at f = 0 (the defaults).
- *
- * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * Static English text of a status code (never NULL; unknown codes get a generic text).
  */
-magpile_status magpile_config_default(struct magpile_config *config);
+const char *magpile_status_string(magpile_status status);
 
 /**
- * Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`.
+ * Copies the message of the last failed call on this thread into `buf` (at most
+ * `capacity - 1` bytes of UTF-8, always NUL-terminated when `capacity > 0`) and returns the
+ * message's full length in bytes (without the NUL), so a caller can size a buffer with
+ * `magpile_last_error(NULL, 0)`. Empty if nothing failed yet. Works even when create failed.
  *
  * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * `buf` must be NULL or valid for `capacity` bytes.
  */
-magpile_status magpile_config_paper(int32_t set, double force_ratio, struct magpile_config *config);
+size_t magpile_last_error(char *buf, size_t capacity);
+
+/**
+ * Version of the library as `"MAJOR.MINOR.PATCH"` (static, never NULL).
+ */
+const char *magpile_version(void);
+
+/**
+ * Version of the library as `MAJOR * 10000 + MINOR * 100 + PATCH`; compare with
+ * `MAGPILE_VERSION_NUMBER` to check that header and library agree.
+ */
+uint32_t magpile_version_number(void);
+
+/**
+ * Fills `*config` with the paper's set (a) at f = 0 (the defaults). `size` is
+ * `sizeof(magpile_config)` of the caller's header: exactly that many bytes are written (the
+ * library's fields up to it, zeros beyond them) and it is stored in `struct_size`.
+ *
+ * # Safety
+ * `config` must be NULL or point to `size` writable bytes.
+ */
+magpile_status magpile_config_default(struct magpile_config *config, size_t size);
+
+/**
+ * Fills `*config` with the paper's set `set` (`MAGPILE_SET_A/B/C`) at force ratio `f`;
+ * `size` as for `magpile_config_default`.
+ *
+ * # Safety
+ * `config` must be NULL or point to `size` writable bytes.
+ */
+magpile_status magpile_config_paper(int32_t set,
+                                    double force_ratio,
+                                    struct magpile_config *config,
+                                    size_t size);
 
 /**
  * Fills `*config` for an empty world: no walls, no bottom, no gravity, no insertion, no
  * removal; materials and friction as in the paper, f = 0. Add grains with
- * `magpile_sim_add_particle` and switch on what the experiment needs.
+ * `magpile_sim_add_particle` and switch on what the experiment needs. `size` as for
+ * `magpile_config_default`.
  *
  * # Safety
- * `config` must be NULL or point to writable memory for one `magpile_config`.
+ * `config` must be NULL or point to `size` writable bytes.
  */
-magpile_status magpile_config_empty(struct magpile_config *config);
+magpile_status magpile_config_empty(struct magpile_config *config, size_t size);
+
+/**
+ * Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
+ * Exactly `config->struct_size` bytes are read (the ABI rule at `magpile_config`).
+ *
+ * # Safety
+ * `config` must be NULL or point to a `magpile_config` of `struct_size` bytes; `out` NULL or
+ * writable.
+ */
+magpile_status magpile_sim_create(const struct magpile_config *config, struct magpile_sim **out);
+
+/**
+ * Frees a simulation. NULL is harmless.
+ *
+ * # Safety
+ * `sim` must be NULL or a live handle, not used afterwards.
+ */
+void magpile_sim_free(struct magpile_sim *sim);
+
+/**
+ * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
+ * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
+ * inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
+ * `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain,
+ * `MAGPILE_INVALID_ARGUMENT` for a non-finite value, a diameter outside 1e-3 to 1e3 mean
+ * diameters, or a speed (or rim speed |ω|·d/2) above `max_speed`. Contact
+ * is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
+ * relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
+ * bottom freezes at the end of the next step, as every grain touching it.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `id` NULL or writable.
+ */
+magpile_status magpile_sim_add_particle(struct magpile_sim *sim,
+                                        double x,
+                                        double y,
+                                        double vx,
+                                        double vy,
+                                        double omega,
+                                        double diameter,
+                                        uint64_t *id);
+
+/**
+ * Advances `steps` time steps. On instability the simulation stops at the offending step,
+ * returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps, also 0
+ * steps (so does a poisoned simulation, with `MAGPILE_POISONED`). A `steps` that would
+ * carry the step counter past `UINT64_MAX` is refused (`MAGPILE_INVALID_ARGUMENT`).
+ *
+ * # Safety
+ * `sim` a live handle or NULL.
+ */
+magpile_status magpile_sim_step(struct magpile_sim *sim, uint64_t steps);
+
+/**
+ * Changes the interparticle force ratio f (dimensionless, 0 ≤ f ≤ 1e6) during a run. Refused
+ * by a simulation that went unstable or was poisoned (so is `magpile_sim_add_particle`).
+ *
+ * # Safety
+ * `sim` a live handle or NULL.
+ */
+magpile_status magpile_sim_set_force_ratio(struct magpile_sim *sim, double force_ratio);
+
+/**
+ * Writes the configuration in use to `*config`, `size` bytes as for `magpile_config_default`.
+ * The damping constant is the one in use, explicit: `calibrate_damping` = 0 and
+ * `damping_constant` = A (calibrated or not), so the struct re-creates the same simulation.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
+ */
+magpile_status magpile_sim_get_config(const struct magpile_sim *sim,
+                                      struct magpile_config *config,
+                                      size_t size);
+
+/**
+ * Simulated time (s).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_time(const struct magpile_sim *sim, double *out);
+
+/**
+ * Steps taken so far.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_step_count(const struct magpile_sim *sim, uint64_t *out);
+
+/**
+ * Grains in the system (including frozen ones).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_particle_count(const struct magpile_sim *sim, uint64_t *out);
+
+/**
+ * Grains frozen on the sticky bottom.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_frozen_count(const struct magpile_sim *sim, uint64_t *out);
+
+/**
+ * Grains removed since the start (outflow events, taken or not).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_outflow_total(const struct magpile_sim *sim, uint64_t *out);
+
+/**
+ * Outflow events waiting to be taken with `magpile_sim_take_outflow`.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_outflow_pending(const struct magpile_sim *sim, uint64_t *out);
+
+/**
+ * Damping constant A in use (s).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_damping_constant(const struct magpile_sim *sim, double *out);
+
+/**
+ * Interparticle force ratio f in use (dimensionless).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_force_ratio(const struct magpile_sim *sim, double *out);
+
+/**
+ * Mean grain diameter D̄ (m).
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_mean_diameter(const struct magpile_sim *sim, double *out);
+
+/**
+ * Length of the bottom L (m); the bottom spans 0 ≤ x ≤ L at y = 0.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_bottom_length(const struct magpile_sim *sim, double *out);
+
+/**
+ * Energies of the current state (J). Costs one pair search.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_energies(const struct magpile_sim *sim,
+                                        struct magpile_energies *out);
+
+/**
+ * Insertion counters.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `out` NULL or writable.
+ */
+magpile_status magpile_sim_get_insertion_stats(const struct magpile_sim *sim,
+                                               struct magpile_insertion_stats *out);
+
+/**
+ * Stable ids of the grains, one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_ids(const struct magpile_sim *sim,
+                                   uint64_t *buffer,
+                                   size_t capacity,
+                                   size_t *needed);
+
+/**
+ * Centres (m), interleaved x0, y0, x1, y1, … (2 per grain; a Fortran `pos(2, n)`).
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_positions(const struct magpile_sim *sim,
+                                         double *buffer,
+                                         size_t capacity,
+                                         size_t *needed);
+
+/**
+ * Velocities at the current time (m/s), interleaved vx0, vy0, … (2 per grain).
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_velocities(const struct magpile_sim *sim,
+                                          double *buffer,
+                                          size_t capacity,
+                                          size_t *needed);
+
+/**
+ * Angular velocities (rad/s, counter-clockwise), one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_angular_velocities(const struct magpile_sim *sim,
+                                                  double *buffer,
+                                                  size_t capacity,
+                                                  size_t *needed);
+
+/**
+ * Diameters (m), one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_diameters(const struct magpile_sim *sim,
+                                         double *buffer,
+                                         size_t capacity,
+                                         size_t *needed);
+
+/**
+ * Total force of the last force evaluation (N), interleaved fx0, fy0, … (2 per grain).
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_forces(const struct magpile_sim *sim,
+                                      double *buffer,
+                                      size_t capacity,
+                                      size_t *needed);
+
+/**
+ * Torques of the last force evaluation (N·m, counter-clockwise positive), one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_torques(const struct magpile_sim *sim,
+                                       double *buffer,
+                                       size_t capacity,
+                                       size_t *needed);
+
+/**
+ * 1 for a grain frozen on the sticky bottom, 0 otherwise, one per grain.
+ * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+ * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+ * asks for the length.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_frozen(const struct magpile_sim *sim,
+                                      int32_t *buffer,
+                                      size_t capacity,
+                                      size_t *needed);
+
+/**
+ * Contacts of the last force evaluation (grain–grain and grain–wall; frozen–frozen pairs are
+ * not evaluated). Buffer convention as for the per-grain arrays, in contacts.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` contacts; `needed` NULL
+ * or writable.
+ */
+magpile_status magpile_sim_get_contacts(const struct magpile_sim *sim,
+                                        struct magpile_contact *buffer,
+                                        size_t capacity,
+                                        size_t *needed);
+
+/**
+ * Takes up to `capacity` of the pending outflow events, oldest first, into `buffer`, and
+ * writes how many it took to `*taken` and how many are still pending to `*remaining` (may be
+ * NULL). Events that do not fit stay queued for the next call: none is ever lost. NULL buffer
+ * with capacity 0 takes nothing and reports the pending count in `*remaining`.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` events; `taken` NULL or
+ * writable; `remaining` NULL or writable.
+ */
+magpile_status magpile_sim_take_outflow(struct magpile_sim *sim,
+                                        struct magpile_outflow_event *buffer,
+                                        size_t capacity,
+                                        size_t *taken,
+                                        size_t *remaining);
+
+/**
+ * State of one grain by id: position (m), velocity (m/s), spin (rad/s, counter-clockwise),
+ * diameter (m), and the total force (N, 2 doubles) and torque (N·m, counter-clockwise) of
+ * the last force evaluation. Any output pointer may be NULL. `MAGPILE_NOT_FOUND` if the
+ * grain is not (or no longer) there.
+ *
+ * # Safety
+ * `sim` a live handle or NULL; each output NULL or writable (`position`, `velocity`, `force`:
+ * 2 doubles).
+ */
+magpile_status magpile_sim_get_particle(const struct magpile_sim *sim,
+                                        uint64_t id,
+                                        double *position,
+                                        double *velocity,
+                                        double *omega,
+                                        double *diameter,
+                                        double *force,
+                                        double *torque);
+
+/**
+ * The damping constant A (s) that gives restitution `restitution` (0 < e ≤ 1) in a head-on
+ * collision at relative speed `speed` (m/s) of two identical spheres of diameter `diameter`
+ * (m), density (kg/m³), Young modulus (Pa) and Poisson ratio. Solves the contact ODE
+ * F = k(δ^{3/2} + (3/2)·A·δ^{1/2}·δ̇) with k = (4/3)E*√R*, E* = E/(2(1−ν²)), R* = d/4,
+ * m* = m/2.
+ *
+ * # Safety
+ * `out` NULL or writable.
+ */
+magpile_status magpile_contact_damping_for_restitution(double restitution,
+                                                       double speed,
+                                                       double diameter,
+                                                       double density,
+                                                       double youngs_modulus,
+                                                       double poisson_ratio,
+                                                       double *out);
+
+/**
+ * The restitution (dimensionless) of a collision with effective stiffness `stiffness`
+ * (N/m^{3/2}), effective mass (kg), damping constant A (s) and relative impact speed (m/s),
+ * from the same ODE solved by RK4. The inverse of `magpile_contact_damping_for_restitution`.
+ *
+ * # Safety
+ * `out` NULL or writable.
+ */
+magpile_status magpile_contact_restitution(double stiffness,
+                                           double effective_mass,
+                                           double damping_constant,
+                                           double speed,
+                                           double *out);
+
+/**
+ * The Hertz stiffness k (N/m^{3/2}) of the elastic normal force F = k·δ^{3/2} the simulation
+ * created from `*config` uses: k = (4/3)·E*·√R*, for two grains of diameters `d1`, `d2` (m)
+ * (`MAGPILE_CONTACT_PAIR`: E* of two grains, R* = r1·r2/(r1 + r2)) or for a grain of
+ * diameter `d1` on a wall (`MAGPILE_CONTACT_WALL`: E* of grain and wall, R* = r1; `d2` is
+ * ignored). `*config` is read and validated as by `magpile_sim_create`.
+ *
+ * # Safety
+ * `config` NULL or valid for its `struct_size` bytes; `k` NULL or writable.
+ */
+magpile_status magpile_contact_stiffness(const struct magpile_config *config,
+                                         int32_t kind,
+                                         double d1,
+                                         double d2,
+                                         double *k);
 
 /**
  * Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
- * alpha = D̄², GENERAL mode.
+ * alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
+ * header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
+ * at `magpile_config`).
  *
  * # Safety
- * `options` NULL or writable.
+ * `options` NULL or valid for `size` bytes.
  */
-magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options);
+magpile_status magpile_analysis_options_default(struct magpile_analysis_options *options,
+                                                size_t size);
 
 /**
  * Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
@@ -740,8 +1231,10 @@ magpile_status magpile_analysis_options_default(struct magpile_analysis_options 
  * event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
  * too). Calling it again restarts the analysis.
  *
+ * Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
+ *
  * # Safety
- * `sim` a live handle or NULL; `options` NULL or a valid struct.
+ * `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
  */
 magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
                                            const struct magpile_analysis_options *options);
@@ -756,7 +1249,7 @@ magpile_status magpile_sim_enable_analysis(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
  */
-magpile_status magpile_sim_get_surface(struct magpile_sim *sim,
+magpile_status magpile_sim_get_surface(const struct magpile_sim *sim,
                                        uint64_t *ids,
                                        size_t capacity,
                                        size_t *needed,
@@ -770,7 +1263,7 @@ magpile_status magpile_sim_get_surface(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `out` NULL or writable.
  */
-magpile_status magpile_sim_get_analysis(struct magpile_sim *sim,
+magpile_status magpile_sim_get_analysis(const struct magpile_sim *sim,
                                         struct magpile_analysis_summary *out);
 
 /**
@@ -780,7 +1273,7 @@ magpile_status magpile_sim_get_analysis(struct magpile_sim *sim,
  * # Safety
  * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
  */
-magpile_status magpile_sim_get_avalanches(struct magpile_sim *sim,
+magpile_status magpile_sim_get_avalanches(const struct magpile_sim *sim,
                                           struct magpile_avalanche *buffer,
                                           size_t capacity,
                                           size_t *needed);
@@ -809,40 +1302,41 @@ magpile_status magpile_avalanches_from_events(const struct magpile_outflow_event
  * # Safety
  * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
  */
-magpile_status magpile_size_distribution(const struct magpile_avalanche *avalanches,
-                                         size_t n,
-                                         double bins_per_decade,
-                                         struct magpile_histogram_bin *buffer,
-                                         size_t capacity,
-                                         size_t *needed);
+magpile_status magpile_avalanches_size_distribution(const struct magpile_avalanche *avalanches,
+                                                    size_t n,
+                                                    double bins_per_decade,
+                                                    struct magpile_histogram_bin *buffer,
+                                                    size_t capacity,
+                                                    size_t *needed);
 
 /**
  * Log-binned duration distribution P(τ) (density per second, conditional on τ > 0: the
  * zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
  *
  * # Safety
- * As `magpile_size_distribution`.
+ * As `magpile_avalanches_size_distribution`.
  */
-magpile_status magpile_duration_distribution(const struct magpile_avalanche *avalanches,
-                                             size_t n,
-                                             double bins_per_decade,
-                                             struct magpile_histogram_bin *buffer,
-                                             size_t capacity,
-                                             size_t *needed);
+magpile_status magpile_avalanches_duration_distribution(const struct magpile_avalanche *avalanches,
+                                                        size_t n,
+                                                        double bins_per_decade,
+                                                        struct magpile_histogram_bin *buffer,
+                                                        size_t capacity,
+                                                        size_t *needed);
 
 /**
- * Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = 0) or duration (`durations` = 1)
+ * Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = `MAGPILE_DISTRIBUTION_SIZE`) or
+ * duration (`MAGPILE_DISTRIBUTION_DURATION`)
  * distribution of the avalanches, by Poisson maximum likelihood on the log-binned
  * histogram, with standard errors from the Fisher matrix.
  *
  * # Safety
  * `avalanches` valid for `n`; `out` writable.
  */
-magpile_status magpile_fit_stretched_exponential(const struct magpile_avalanche *avalanches,
-                                                 size_t n,
-                                                 int32_t durations,
-                                                 double bins_per_decade,
-                                                 struct magpile_stretched_exponential *out);
+magpile_status magpile_avalanches_fit_stretched_exponential(const struct magpile_avalanche *avalanches,
+                                                            size_t n,
+                                                            int32_t durations,
+                                                            double bins_per_decade,
+                                                            struct magpile_stretched_exponential *out);
 
 /**
  * Average avalanche flow (particles/s) and its standard error: the inverse slope of the mean
@@ -852,18 +1346,18 @@ magpile_status magpile_fit_stretched_exponential(const struct magpile_avalanche 
  * # Safety
  * `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
  */
-magpile_status magpile_average_avalanche_flow(const struct magpile_avalanche *avalanches,
-                                              size_t n,
-                                              uint64_t min_size,
-                                              double *flow,
-                                              double *flow_error);
+magpile_status magpile_avalanches_average_flow(const struct magpile_avalanche *avalanches,
+                                               size_t n,
+                                               uint64_t min_size,
+                                               double *flow,
+                                               double *flow_error);
 
 /**
  * The average avalanche flow read as a ratio of sums over the avalanches of size ≥ 2
  * (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
  * `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
  * independent). The paper's "size / mean duration" can be read either way or as
- * `magpile_average_avalanche_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
+ * `magpile_avalanches_average_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
  * another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
  * `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
  * nothing is written then.
@@ -871,11 +1365,11 @@ magpile_status magpile_average_avalanche_flow(const struct magpile_avalanche *av
  * # Safety
  * `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
  */
-magpile_status magpile_avalanche_flow_ratio(const struct magpile_avalanche *avalanches,
-                                            size_t n,
-                                            int32_t count,
-                                            double *flow,
-                                            double *flow_error);
+magpile_status magpile_avalanches_flow_ratio(const struct magpile_avalanche *avalanches,
+                                             size_t n,
+                                             int32_t count,
+                                             double *flow,
+                                             double *flow_error);
 
 /**
  * Mean duration per avalanche size. Buffer convention, one entry per size present.
@@ -883,11 +1377,11 @@ magpile_status magpile_avalanche_flow_ratio(const struct magpile_avalanche *aval
  * # Safety
  * `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
  */
-magpile_status magpile_mean_duration_per_size(const struct magpile_avalanche *avalanches,
-                                              size_t n,
-                                              struct magpile_size_duration *buffer,
-                                              size_t capacity,
-                                              size_t *needed);
+magpile_status magpile_avalanches_mean_duration_per_size(const struct magpile_avalanche *avalanches,
+                                                         size_t n,
+                                                         struct magpile_size_duration *buffer,
+                                                         size_t capacity,
+                                                         size_t *needed);
 
 /**
  * Scaling collapse: rescales `n` histogram bins by P(x, f) = f^{−β} Q(x/f^β) into `out`
@@ -897,11 +1391,11 @@ magpile_status magpile_mean_duration_per_size(const struct magpile_avalanche *av
  * # Safety
  * `bins` valid for `n`; `out` valid for `n` writes.
  */
-magpile_status magpile_rescale_distribution(const struct magpile_histogram_bin *bins,
-                                            size_t n,
-                                            double force_ratio,
-                                            double beta,
-                                            struct magpile_histogram_bin *out);
+magpile_status magpile_histogram_rescale(const struct magpile_histogram_bin *bins,
+                                         size_t n,
+                                         double force_ratio,
+                                         double beta,
+                                         struct magpile_histogram_bin *out);
 
 /**
  * The surface analysis on a snapshot from any code: `n` disks as `xyr` = x0, y0, r0, x1, …
@@ -931,368 +1425,6 @@ magpile_status magpile_surface_analyze(const double *xyr,
                                        size_t *surface_needed,
                                        double *angle_deg,
                                        double *roughness_d);
-
-/**
- * Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
- *
- * # Safety
- * `config` must be NULL or point to a `magpile_config`; `out` NULL or writable.
- */
-magpile_status magpile_sim_create(const struct magpile_config *config, struct magpile_sim **out);
-
-/**
- * Frees a simulation. NULL is harmless.
- *
- * # Safety
- * `sim` must be NULL or a live handle, not used afterwards.
- */
-void magpile_sim_free(struct magpile_sim *sim);
-
-/**
- * Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
- * and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
- * inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
- *
- * # Safety
- * `sim` a live handle or NULL; `id` NULL or writable.
- */
-magpile_status magpile_sim_add_particle(struct magpile_sim *sim,
-                                        double x,
-                                        double y,
-                                        double vx,
-                                        double vy,
-                                        double omega,
-                                        double diameter,
-                                        uint64_t *id);
-
-/**
- * Advances `steps` time steps. On instability the simulation stops at the offending step,
- * returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps.
- *
- * # Safety
- * `sim` a live handle or NULL.
- */
-magpile_status magpile_sim_step(struct magpile_sim *sim, uint64_t steps);
-
-/**
- * Changes the interparticle force ratio f (dimensionless, ≥ 0) during a run.
- *
- * # Safety
- * `sim` a live handle or NULL.
- */
-magpile_status magpile_sim_set_force_ratio(struct magpile_sim *sim, double force_ratio);
-
-/**
- * Writes the configuration in use (with the damping constant actually used) to `*config`.
- *
- * # Safety
- * `sim` a live handle or NULL; `config` NULL or writable.
- */
-magpile_status magpile_sim_get_config(struct magpile_sim *sim, struct magpile_config *config);
-
-/**
- * Simulated time (s).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_time(struct magpile_sim *sim, double *out);
-
-/**
- * Steps taken so far.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_step_count(struct magpile_sim *sim, uint64_t *out);
-
-/**
- * Grains in the system (including frozen ones).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_particle_count(struct magpile_sim *sim, uint64_t *out);
-
-/**
- * Grains frozen on the sticky bottom.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_frozen_count(struct magpile_sim *sim, uint64_t *out);
-
-/**
- * Grains removed since the start (outflow events, taken or not).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_outflow_total(struct magpile_sim *sim, uint64_t *out);
-
-/**
- * Outflow events waiting to be taken with `magpile_sim_take_outflow`.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_outflow_pending(struct magpile_sim *sim, uint64_t *out);
-
-/**
- * Damping constant A in use (s).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_damping_constant(struct magpile_sim *sim, double *out);
-
-/**
- * Interparticle force ratio f in use (dimensionless).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_force_ratio(struct magpile_sim *sim, double *out);
-
-/**
- * Mean grain diameter D̄ (m).
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_mean_diameter(struct magpile_sim *sim, double *out);
-
-/**
- * Length of the bottom L (m); the bottom spans 0 ≤ x ≤ L at y = 0.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_bottom_length(struct magpile_sim *sim, double *out);
-
-/**
- * Energies of the current state (J). Costs one pair search.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_energies(struct magpile_sim *sim, struct magpile_energies *out);
-
-/**
- * Insertion counters.
- *
- * # Safety
- * `sim` a live handle or NULL; `out` NULL or writable.
- */
-magpile_status magpile_sim_get_insertion_stats(struct magpile_sim *sim,
-                                               struct magpile_insertion_stats *out);
-
-/**
- * Stable ids of the grains, one per grain.
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_ids(struct magpile_sim *sim,
-                                   uint64_t *buffer,
-                                   size_t capacity,
-                                   size_t *needed);
-
-/**
- * Centres (m), interleaved x0, y0, x1, y1, … (2 per grain; a Fortran `pos(2, n)`).
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_positions(struct magpile_sim *sim,
-                                         double *buffer,
-                                         size_t capacity,
-                                         size_t *needed);
-
-/**
- * Velocities at the current time (m/s), interleaved vx0, vy0, … (2 per grain).
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_velocities(struct magpile_sim *sim,
-                                          double *buffer,
-                                          size_t capacity,
-                                          size_t *needed);
-
-/**
- * Angular velocities (rad/s, counter-clockwise), one per grain.
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_angular_velocities(struct magpile_sim *sim,
-                                                  double *buffer,
-                                                  size_t capacity,
-                                                  size_t *needed);
-
-/**
- * Diameters (m), one per grain.
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_diameters(struct magpile_sim *sim,
-                                         double *buffer,
-                                         size_t capacity,
-                                         size_t *needed);
-
-/**
- * Total force of the last force evaluation (N), interleaved fx0, fy0, … (2 per grain).
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_forces(struct magpile_sim *sim,
-                                      double *buffer,
-                                      size_t capacity,
-                                      size_t *needed);
-
-/**
- * 1 for a grain frozen on the sticky bottom, 0 otherwise, one per grain.
- * Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
- * is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
- * asks for the length.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_frozen(struct magpile_sim *sim,
-                                      int32_t *buffer,
-                                      size_t capacity,
-                                      size_t *needed);
-
-/**
- * Contacts of the last force evaluation (grain–grain and grain–wall; frozen–frozen pairs are
- * not evaluated). Buffer convention as for the per-grain arrays, in contacts.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` contacts; `needed` NULL
- * or writable.
- */
-magpile_status magpile_sim_get_contacts(struct magpile_sim *sim,
-                                        struct magpile_contact *buffer,
-                                        size_t capacity,
-                                        size_t *needed);
-
-/**
- * Takes up to `capacity` of the pending outflow events, oldest first, into `buffer`, and
- * writes how many it took to `*taken` and how many are still pending to `*remaining` (may be
- * NULL). Events that do not fit stay queued for the next call: none is ever lost. NULL buffer
- * with capacity 0 takes nothing and reports the pending count in `*remaining`.
- *
- * # Safety
- * `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` events; `taken` NULL or
- * writable; `remaining` NULL or writable.
- */
-magpile_status magpile_sim_take_outflow(struct magpile_sim *sim,
-                                        struct magpile_outflow_event *buffer,
-                                        size_t capacity,
-                                        size_t *taken,
-                                        size_t *remaining);
-
-/**
- * State of one grain by id: position (m), velocity (m/s), spin (rad/s), diameter (m). Any
- * output pointer may be NULL. `MAGPILE_NOT_FOUND` if the grain is not (or no longer) there.
- *
- * # Safety
- * `sim` a live handle or NULL; each output NULL or writable.
- */
-magpile_status magpile_sim_get_particle(struct magpile_sim *sim,
-                                        uint64_t id,
-                                        double *position,
-                                        double *velocity,
-                                        double *omega,
-                                        double *diameter);
-
-/**
- * The damping constant A (s) that gives restitution `restitution` (0 < e ≤ 1) in a head-on
- * collision at relative speed `speed` (m/s) of two identical spheres of diameter `diameter`
- * (m), density (kg/m³), Young modulus (Pa) and Poisson ratio. Solves the contact ODE
- * F = k(δ^{3/2} + (3/2)·A·δ^{1/2}·δ̇) with k = (4/3)E*√R*, E* = E/(2(1−ν²)), R* = d/4,
- * m* = m/2.
- *
- * # Safety
- * `out` NULL or writable.
- */
-magpile_status magpile_damping_for_restitution(double restitution,
-                                               double speed,
-                                               double diameter,
-                                               double density,
-                                               double youngs_modulus,
-                                               double poisson_ratio,
-                                               double *out);
-
-/**
- * The restitution (dimensionless) of a collision with effective stiffness `stiffness`
- * (N/m^{3/2}), effective mass (kg), damping constant A (s) and relative impact speed (m/s),
- * from the same ODE solved by RK4. The inverse of `magpile_damping_for_restitution`.
- *
- * # Safety
- * `out` NULL or writable.
- */
-magpile_status magpile_restitution(double stiffness,
-                                   double effective_mass,
-                                   double damping_constant,
-                                   double speed,
-                                   double *out);
-
-/**
- * Static English text of a status code (never NULL; unknown codes get a generic text).
- */
-const char *magpile_status_string(magpile_status status);
-
-/**
- * Copies the message of the last failed call on this thread into `buf` (at most
- * `capacity - 1` bytes of UTF-8, always NUL-terminated when `capacity > 0`) and returns the
- * message's full length in bytes (without the NUL), so a caller can size a buffer with
- * `magpile_last_error(NULL, 0)`. Empty if nothing failed yet. Works even when create failed.
- *
- * # Safety
- * `buf` must be NULL or valid for `capacity` bytes.
- */
-size_t magpile_last_error(char *buf, size_t capacity);
-
-/**
- * Version of the library as `"MAJOR.MINOR.PATCH"` (static, never NULL).
- */
-const char *magpile_version(void);
-
-/**
- * Version of the library as `MAJOR * 10000 + MINOR * 100 + PATCH`; compare with
- * `MAGPILE_VERSION_NUMBER` to check that header and library agree.
- */
-uint32_t magpile_version_number(void);
 
 #ifdef __cplusplus
 }  // extern "C"

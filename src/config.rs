@@ -659,13 +659,21 @@ impl Config {
                 self.diameter_min, self.diameter_max
             )));
         }
-        if self.diameter_draws == 0 {
-            return Err(Error::InvalidArgument("diameter_draws must be >= 1".into()));
+        // Each insertion makes this many draws: a bound keeps an insertion cheap.
+        if !(1..=1000).contains(&self.diameter_draws) {
+            return Err(Error::InvalidArgument(format!(
+                "diameter_draws must be 1 to 1000, got {}",
+                self.diameter_draws
+            )));
         }
         require_positive("youngs_modulus", self.youngs_modulus)?;
-        require_range("poisson_ratio", self.poisson_ratio, -1.0, 0.5)?;
-        require_positive("wall_youngs_modulus", self.wall_youngs_modulus)?;
-        require_range("wall_poisson_ratio", self.wall_poisson_ratio, -1.0, 0.5)?;
+        require_poisson_ratio("poisson_ratio", self.poisson_ratio)?;
+        // A rigid wall: wall_youngs_modulus = +inf, the grain takes all the deformation
+        // (1/E* = (1 − ν²)/E of the grain alone).
+        if self.wall_youngs_modulus != f64::INFINITY {
+            require_positive("wall_youngs_modulus", self.wall_youngs_modulus)?;
+        }
+        require_poisson_ratio("wall_poisson_ratio", self.wall_poisson_ratio)?;
         if let Some(a) = self.damping_constant {
             require_non_negative("damping_constant", a)?;
         } else {
@@ -678,7 +686,7 @@ impl Config {
         require_non_negative("friction_particle", self.friction_particle)?;
         require_non_negative("friction_wall", self.friction_wall)?;
         require_non_negative("tangential_viscosity", self.tangential_viscosity)?;
-        require_non_negative("force_ratio", self.force_ratio)?;
+        require_force_ratio(self.force_ratio)?;
         require_positive("force_ratio_gravity", self.force_ratio_gravity)?;
         require_positive("magnetic_cutoff_diameters", self.magnetic_cutoff_diameters)?;
         require_positive("bottom_length_diameters", self.bottom_length_diameters)?;
@@ -735,6 +743,32 @@ impl Config {
         }
         Ok(())
     }
+}
+
+/// Largest interparticle force ratio f accepted (the paper's range ends near 25): beyond it
+/// the dipole energies and forces of touching grains overflow.
+pub const MAX_FORCE_RATIO: f64 = 1e6;
+
+/// f in [0, [`MAX_FORCE_RATIO`]].
+pub(crate) fn require_force_ratio(f: f64) -> Result<()> {
+    require_non_negative("force_ratio", f)?;
+    if f > MAX_FORCE_RATIO {
+        return Err(Error::InvalidArgument(format!(
+            "force_ratio must be <= {MAX_FORCE_RATIO:e}, got {f}"
+        )));
+    }
+    Ok(())
+}
+
+/// A Poisson ratio in (−1, 0.5]: at −1 the effective modulus E/(1 − ν²) is infinite.
+fn require_poisson_ratio(name: &str, v: f64) -> Result<()> {
+    require_range(name, v, -1.0, 0.5)?;
+    if v <= -1.0 {
+        return Err(Error::InvalidArgument(format!(
+            "{name} must be > -1 (at -1 the effective modulus is infinite), got {v}"
+        )));
+    }
+    Ok(())
 }
 
 impl Config {

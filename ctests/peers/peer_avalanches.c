@@ -23,7 +23,7 @@
  * Observables of one run, each over the avalanches of the window: their number, the mean size
  * (grains), the share of single-grain avalanches, the mean duration of those of two grains or
  * more (ms), and the average avalanche flow read as sum(s - 1)/sum(tau) over them (1/s,
- * magpile_avalanche_flow_ratio). The LAMMPS case "lammps-gs" shares magpile's contact law,
+ * magpile_avalanches_flow_ratio). The LAMMPS case "lammps-gs" shares magpile's contact law,
  * walls, sticky bottom, insertion and removal rules; it differs in the slip damping's
  * dependence on the contact radius (matched at a resting contact), its single damping eta for
  * all grain sizes and the random streams (docs/peers.md). So its run is compared two-sided
@@ -80,7 +80,7 @@ static int observe(size_t n, uint64_t gap, double dt, uint64_t from, double q[NQ
     q[2] = single / (double)nw;
     q[3] = multi > 0 ? 1e3 * duration / multi : NAN;
     double flow = NAN;
-    OK(magpile_avalanche_flow_ratio(w, nw, MAGPILE_FLOW_GAPS, &flow, NULL));
+    OK(magpile_avalanches_flow_ratio(w, nw, MAGPILE_FLOW_GAPS, &flow, NULL));
     q[4] = flow;
     return 1;
 }
@@ -103,7 +103,7 @@ int main(int argc, char **argv) {
     const char *peer = argc > 3 ? argv[3] : "lammps-gs-rm100";
 
     magpile_analysis_options opts;
-    OK(magpile_analysis_options_default(&opts));
+    OK(magpile_analysis_options_default(&opts, sizeof opts));
     const uint64_t gap = opts.gap_threshold_steps; /* the paper's 3000 steps */
 
     /* The peer's draws: series (insertions, grains in the system) and outflow events. */
@@ -167,7 +167,7 @@ int main(int argc, char **argv) {
     static double mag_grains[MAXSEEDS][REF_MAX_ROWS];
     for (int s = 0; s < seeds; s++) {
         magpile_config c;
-        OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c));
+        OK(magpile_config_paper(MAGPILE_SET_A, 0.0, &c, sizeof c));
         c.seed = 1 + (uint64_t)s;
         c.insertion_count = (uint64_t)insertions;
         c.removal = MAGPILE_REMOVAL_BEYOND_CUTOFF;

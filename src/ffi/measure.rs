@@ -3,7 +3,9 @@
 //! (distributions, stretched-exponential fits, flow, scaling collapses), which also work on
 //! arrays from any other code.
 
-use super::sim::{magpile_outflow_event, magpile_sim, with_world_and_observer};
+use super::sim::{
+    magpile_outflow_event, magpile_sim, with_ref_and_observer, with_world_and_observer,
+};
 use super::status::*;
 use crate::measure::alpha_shape::{AlphaMode, AlphaShape};
 use crate::measure::avalanches::{detect_avalanches, Avalanche, AvalancheOptions, OutflowEvent};
@@ -20,6 +22,15 @@ use crate::observe::{ObserverOptions, PileObserver, Snapshot};
 pub const MAGPILE_ALPHA_GENERAL: i32 = 0;
 /// Alpha-shape mode REGULARIZED (only edges bounding interior faces).
 pub const MAGPILE_ALPHA_REGULARIZED: i32 = 1;
+/// `use_paper_alpha` = 0: the given `alpha` is used.
+pub const MAGPILE_ALPHA_GIVEN: i32 = 0;
+/// `use_paper_alpha` = 1: alpha = (mean diameter)², the paper's choice.
+pub const MAGPILE_ALPHA_PAPER: i32 = 1;
+/// `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the size distribution.
+pub const MAGPILE_DISTRIBUTION_SIZE: i32 = 0;
+/// `durations` of `magpile_avalanches_fit_stretched_exponential`: fit the duration
+/// distribution.
+pub const MAGPILE_DISTRIBUTION_DURATION: i32 = 1;
 /// Flow reading Σ(s − 1)/Στ: the gaps between an avalanche's events per unit duration.
 pub const MAGPILE_FLOW_GAPS: i32 = 0;
 /// Flow reading Σs/Στ: the grains per unit duration.
@@ -38,7 +49,8 @@ pub struct magpile_analysis_options {
     pub gap_threshold_steps: u64,
     /// Alpha of the weighted alpha shape (m²); used only if `use_paper_alpha` is 0.
     pub alpha: f64,
-    /// 1: alpha = (mean diameter)², the paper's choice; 0: `alpha` is used.
+    /// `MAGPILE_ALPHA_PAPER` (1): alpha = (mean diameter)², the paper's choice;
+    /// `MAGPILE_ALPHA_GIVEN` (0): `alpha` is used.
     pub use_paper_alpha: i32,
     /// `MAGPILE_ALPHA_GENERAL` or `MAGPILE_ALPHA_REGULARIZED`.
     pub mode: i32,
@@ -150,7 +162,7 @@ pub struct magpile_size_duration {
     pub avalanches: u64,
     /// Mean duration (s).
     pub mean_duration_s: f64,
-    /// Standard error of the mean (s).
+    /// Standard error of the mean (s); 0 when `avalanches` is 1 (no spread to measure).
     pub std_error_s: f64,
 }
 
@@ -166,6 +178,17 @@ fn alpha_mode(mode: i32) -> Result<AlphaMode, FfiError> {
 
 fn no_data(what: impl std::fmt::Display) -> FfiError {
     FfiError::NoData(what.to_string())
+}
+
+/// A statistics error: an invalid argument is `MAGPILE_INVALID_ARGUMENT`, too few or
+/// degenerate data `MAGPILE_NO_DATA`.
+fn stats_error(e: crate::measure::statistics::StatsError) -> FfiError {
+    match e {
+        crate::measure::statistics::StatsError::InvalidArgument(why) => {
+            FfiError::Invalid(why.to_string())
+        }
+        other => no_data(other),
+    }
 }
 
 fn to_c_avalanche(a: &Avalanche) -> magpile_avalanche {
@@ -257,33 +280,42 @@ fn to_c_fit(f: &StretchedExponentialFit) -> magpile_stretched_exponential {
 }
 
 /// Fills `*options` with the paper's measurement: every 500 steps, gap 3000 steps,
-/// alpha = D̄², GENERAL mode.
+/// alpha = D̄², GENERAL mode. `size` is `sizeof(magpile_analysis_options)` of the caller's
+/// header: exactly that many bytes are written and `struct_size` is set to it (the ABI rule
+/// at `magpile_config`).
 ///
 /// # Safety
-/// `options` NULL or writable.
+/// `options` NULL or valid for `size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_analysis_options_default(
     options: *mut magpile_analysis_options,
+    size: usize,
 ) -> magpile_status {
-    let d = ObserverOptions::default();
     guard(
         // SAFETY: forwarded contract.
         || unsafe {
-            write_out(
+            write_sized(
                 options,
-                "options",
-                magpile_analysis_options {
-                    struct_size: std::mem::size_of::<magpile_analysis_options>() as u64,
-                    sample_interval: d.sample_interval,
-                    gap_threshold_steps: d.gap_threshold_steps,
-                    alpha: 0.0,
-                    use_paper_alpha: 1,
-                    mode: MAGPILE_ALPHA_GENERAL,
-                },
+                size,
+                "magpile_analysis_options",
+                default_options(),
+                true,
             )
         },
         || {},
     )
+}
+
+fn default_options() -> magpile_analysis_options {
+    let d = ObserverOptions::default();
+    magpile_analysis_options {
+        struct_size: std::mem::size_of::<magpile_analysis_options>() as u64,
+        sample_interval: d.sample_interval,
+        gap_threshold_steps: d.gap_threshold_steps,
+        alpha: 0.0,
+        use_paper_alpha: 1,
+        mode: MAGPILE_ALPHA_GENERAL,
+    }
 }
 
 /// Starts measuring the simulation as the paper does: from now on `magpile_sim_step` samples
@@ -291,8 +323,10 @@ pub unsafe extern "C" fn magpile_analysis_options_default(
 /// event to the avalanche detector (the events stay queued for `magpile_sim_take_outflow`
 /// too). Calling it again restarts the analysis.
 ///
+/// Exactly `options->struct_size` bytes are read (the ABI rule at `magpile_config`).
+///
 /// # Safety
-/// `sim` a live handle or NULL; `options` NULL or a valid struct.
+/// `sim` a live handle or NULL; `options` NULL or valid for its `struct_size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_enable_analysis(
     sim: *mut magpile_sim,
@@ -304,14 +338,9 @@ pub unsafe extern "C" fn magpile_sim_enable_analysis(
             if options.is_null() {
                 return Err(FfiError::Null("options"));
             }
-            let o = *options;
-            let expected = std::mem::size_of::<magpile_analysis_options>() as u64;
-            if o.struct_size != expected {
-                return Err(FfiError::Invalid(format!(
-                    "magpile_analysis_options.struct_size is {}, this library expects {expected}",
-                    o.struct_size
-                )));
-            }
+            // Exactly `struct_size` bytes are read; an older header's missing fields get the
+            // defaults.
+            let o = read_sized(options, "magpile_analysis_options", default_options())?;
             let alpha = match o.use_paper_alpha {
                 1 => None,
                 0 if o.alpha.is_finite() && o.alpha >= 0.0 => Some(o.alpha),
@@ -355,7 +384,7 @@ pub unsafe extern "C" fn magpile_sim_enable_analysis(
 /// `sim` a live handle or NULL; `ids` NULL or valid for `capacity`; others NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_surface(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     ids: *mut u64,
     capacity: usize,
     needed: *mut usize,
@@ -364,7 +393,7 @@ pub unsafe extern "C" fn magpile_sim_get_surface(
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |world, observer| {
+        with_ref_and_observer(sim, |world, observer| {
             let (alpha, mode, surface) = match observer {
                 Some(o) => (o.options().alpha, o.options().mode, o.options().surface),
                 None => (None, AlphaMode::General, SurfaceOptions::default()),
@@ -396,12 +425,12 @@ pub unsafe extern "C" fn magpile_sim_get_surface(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_analysis(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_analysis_summary,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |_, observer| {
+        with_ref_and_observer(sim, |_, observer| {
             let obs = observer
                 .as_ref()
                 .ok_or_else(|| no_data("analysis not enabled: call magpile_sim_enable_analysis"))?;
@@ -449,14 +478,14 @@ pub unsafe extern "C" fn magpile_sim_get_analysis(
 /// `sim` a live handle or NULL; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_avalanches(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut magpile_avalanche,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |_, observer| {
+        with_ref_and_observer(sim, |_, observer| {
             let obs = observer
                 .as_ref()
                 .ok_or_else(|| no_data("analysis not enabled: call magpile_sim_enable_analysis"))?;
@@ -509,6 +538,12 @@ pub unsafe extern "C" fn magpile_avalanches_from_events(
                 dt_s: time_step,
             };
             let av = detect_avalanches(&ev, &opts).map_err(|e| FfiError::Invalid(e.to_string()))?;
+            if let Some(a) = av.iter().find(|a| !a.duration_s.is_finite()) {
+                return Err(FfiError::Invalid(format!(
+                    "an avalanche of {} steps lasts {} s at time_step {time_step} s: not finite",
+                    a.duration_steps, a.duration_s
+                )));
+            }
             // SAFETY: forwarded contract.
             unsafe {
                 write_buffer(buffer, capacity, needed, av.len(), |out| {
@@ -528,7 +563,7 @@ pub unsafe extern "C" fn magpile_avalanches_from_events(
 /// # Safety
 /// `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_size_distribution(
+pub unsafe extern "C" fn magpile_avalanches_size_distribution(
     avalanches: *const magpile_avalanche,
     n: usize,
     bins_per_decade: f64,
@@ -540,7 +575,7 @@ pub unsafe extern "C" fn magpile_size_distribution(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let h = size_distribution(&av, bins_per_decade).map_err(no_data)?;
+            let h = size_distribution(&av, bins_per_decade).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_histogram(&h, buffer, capacity, needed) }
         },
@@ -552,9 +587,9 @@ pub unsafe extern "C" fn magpile_size_distribution(
 /// zero durations of single-step avalanches cannot sit on a log axis). Buffer convention.
 ///
 /// # Safety
-/// As `magpile_size_distribution`.
+/// As `magpile_avalanches_size_distribution`.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_duration_distribution(
+pub unsafe extern "C" fn magpile_avalanches_duration_distribution(
     avalanches: *const magpile_avalanche,
     n: usize,
     bins_per_decade: f64,
@@ -566,7 +601,7 @@ pub unsafe extern "C" fn magpile_duration_distribution(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let h = duration_distribution(&av, bins_per_decade).map_err(no_data)?;
+            let h = duration_distribution(&av, bins_per_decade).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_histogram(&h, buffer, capacity, needed) }
         },
@@ -574,14 +609,15 @@ pub unsafe extern "C" fn magpile_duration_distribution(
     )
 }
 
-/// Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = 0) or duration (`durations` = 1)
+/// Fits P(x) = P0·exp(−(x/x0)^γ) to the size (`durations` = `MAGPILE_DISTRIBUTION_SIZE`) or
+/// duration (`MAGPILE_DISTRIBUTION_DURATION`)
 /// distribution of the avalanches, by Poisson maximum likelihood on the log-binned
 /// histogram, with standard errors from the Fisher matrix.
 ///
 /// # Safety
 /// `avalanches` valid for `n`; `out` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_fit_stretched_exponential(
+pub unsafe extern "C" fn magpile_avalanches_fit_stretched_exponential(
     avalanches: *const magpile_avalanche,
     n: usize,
     durations: i32,
@@ -601,8 +637,8 @@ pub unsafe extern "C" fn magpile_fit_stretched_exponential(
                     )))
                 }
             }
-            .map_err(no_data)?;
-            let fit = fit_stretched_exponential_histogram(&h).map_err(no_data)?;
+            .map_err(stats_error)?;
+            let fit = fit_stretched_exponential_histogram(&h).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_out(out, "out", to_c_fit(&fit)) }
         },
@@ -633,7 +669,7 @@ unsafe fn write_flow(flow: *mut f64, flow_error: *mut f64, value: f64, error: f6
 /// # Safety
 /// `avalanches` valid for `n`; `flow`, `flow_error` writable (the latter may be NULL).
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_average_avalanche_flow(
+pub unsafe extern "C" fn magpile_avalanches_average_flow(
     avalanches: *const magpile_avalanche,
     n: usize,
     min_size: u64,
@@ -644,7 +680,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
         || {
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let f = average_avalanche_flow(&av, min_size, u64::MAX).map_err(no_data)?;
+            let f = average_avalanche_flow(&av, min_size, u64::MAX).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_flow(flow, flow_error, f.flow_per_s, f.flow_std_error_per_s) }
         },
@@ -656,7 +692,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
 /// (particles/s): Σ(s − 1)/Στ for `count` = `MAGPILE_FLOW_GAPS`, Σs/Στ for
 /// `MAGPILE_FLOW_GRAINS`, with the ratio estimator's standard error (avalanches taken as
 /// independent). The paper's "size / mean duration" can be read either way or as
-/// `magpile_average_avalanche_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
+/// `magpile_avalanches_average_flow`'s inverse slope. Errors: `MAGPILE_INVALID_ARGUMENT` for
 /// another `count` or inconsistent avalanches, `MAGPILE_NULL_POINTER` for a NULL `flow`,
 /// `MAGPILE_NO_DATA` for fewer than 2 avalanches of size ≥ 2 or durations summing to zero;
 /// nothing is written then.
@@ -664,7 +700,7 @@ pub unsafe extern "C" fn magpile_average_avalanche_flow(
 /// # Safety
 /// `avalanches` valid for `n`; `flow` writable; `flow_error` writable or NULL.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
+pub unsafe extern "C" fn magpile_avalanches_flow_ratio(
     avalanches: *const magpile_avalanche,
     n: usize,
     count: i32,
@@ -684,7 +720,7 @@ pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
             };
             // SAFETY: forwarded contract.
             let av = unsafe { read_avalanches(avalanches, n)? };
-            let q = avalanche_flow_ratio(&av, count).map_err(no_data)?;
+            let q = avalanche_flow_ratio(&av, count).map_err(stats_error)?;
             // SAFETY: forwarded contract.
             unsafe { write_flow(flow, flow_error, q.flow_per_s, q.flow_std_error_per_s) }
         },
@@ -697,7 +733,7 @@ pub unsafe extern "C" fn magpile_avalanche_flow_ratio(
 /// # Safety
 /// `avalanches` valid for `n`; `buffer` NULL or valid for `capacity`; `needed` writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_mean_duration_per_size(
+pub unsafe extern "C" fn magpile_avalanches_mean_duration_per_size(
     avalanches: *const magpile_avalanche,
     n: usize,
     buffer: *mut magpile_size_duration,
@@ -717,7 +753,9 @@ pub unsafe extern "C" fn magpile_mean_duration_per_size(
                             size: s.size,
                             avalanches: s.avalanches,
                             mean_duration_s: s.mean_duration_s,
-                            std_error_s: s.std_error_s,
+                            // One avalanche of a size has no spread to measure: 0, not NaN
+                            // (documented at the field).
+                            std_error_s: if s.avalanches < 2 { 0.0 } else { s.std_error_s },
                         };
                     }
                 })
@@ -734,7 +772,7 @@ pub unsafe extern "C" fn magpile_mean_duration_per_size(
 /// # Safety
 /// `bins` valid for `n`; `out` valid for `n` writes.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_rescale_distribution(
+pub unsafe extern "C" fn magpile_histogram_rescale(
     bins: *const magpile_histogram_bin,
     n: usize,
     force_ratio: f64,
@@ -772,18 +810,30 @@ pub unsafe extern "C" fn magpile_rescale_distribution(
             let scaled = rescale_distribution(&h, force_ratio, beta)
                 .map_err(|e| FfiError::Invalid(e.to_string()))?;
             let scale = force_ratio.powf(beta);
-            for (i, (b, s)) in input.iter().zip(&scaled).enumerate() {
+            let bins: Vec<magpile_histogram_bin> = input
+                .iter()
+                .zip(&scaled)
+                .map(|(b, s)| magpile_histogram_bin {
+                    lower: b.lower / scale,
+                    upper: b.upper / scale,
+                    centre: s.x,
+                    density: s.density,
+                    density_error: s.density_error,
+                    count: s.count,
+                })
+                .collect();
+            if let Some(i) = bins
+                .iter()
+                .position(|b| !(b.lower.is_finite() && b.upper.is_finite()))
+            {
+                return Err(FfiError::Invalid(format!(
+                    "rescaled edges of bin {i} are not finite: f^beta = {scale} is too large or \
+                     too small for these bins"
+                )));
+            }
+            for (i, b) in bins.into_iter().enumerate() {
                 // SAFETY: out valid for n writes.
-                unsafe {
-                    out.add(i).write(magpile_histogram_bin {
-                        lower: b.lower / scale,
-                        upper: b.upper / scale,
-                        centre: s.x,
-                        density: s.density,
-                        density_error: s.density_error,
-                        count: s.count,
-                    })
-                };
+                unsafe { out.add(i).write(b) };
             }
             Ok(())
         },

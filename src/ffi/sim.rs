@@ -4,7 +4,7 @@
 //! query between two steps; `magpile_sim_get_ids` gives the stable id at each position. The
 //! order changes when grains are inserted or removed, the ids never do.
 
-use super::config::magpile_config;
+use super::config::{magpile_config, read_config, write_config};
 use super::status::*;
 use crate::interactions::hertz;
 use crate::observe::PileObserver;
@@ -94,6 +94,42 @@ unsafe fn with_sim(
     )
 }
 
+/// Runs a query `f` on the simulation inside the panic boundary (a `const magpile_sim *`:
+/// queries never change the simulation); a panic still poisons it.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle from `magpile_sim_create`.
+pub(crate) unsafe fn with_sim_ref(
+    sim: *const magpile_sim,
+    f: impl FnOnce(&World) -> FfiResult,
+) -> magpile_status {
+    // SAFETY: forwarded contract.
+    unsafe { with_ref_and_observer(sim, |w, _| f(w)) }
+}
+
+/// As [`with_sim_ref`], with the observer too.
+///
+/// # Safety
+/// `sim` must be NULL or a live handle from `magpile_sim_create`.
+pub(crate) unsafe fn with_ref_and_observer(
+    sim: *const magpile_sim,
+    f: impl FnOnce(&World, &Option<PileObserver>) -> FfiResult,
+) -> magpile_status {
+    if sim.is_null() {
+        return guard(|| Err(FfiError::Null("sim")), || {});
+    }
+    guard(
+        // SAFETY: live handle, one thread at a time (documented contract).
+        || unsafe {
+            let s = &*sim;
+            f(&s.world, &s.observer)
+        },
+        // SAFETY: the handle was allocated mutable (Box::into_raw); the shared borrow above
+        // has ended (it unwound), so marking the simulation poisoned is sound.
+        || unsafe { (*sim.cast_mut()).world.poison() },
+    )
+}
+
 /// As [`with_sim`], with the observer too.
 ///
 /// # Safety
@@ -117,9 +153,11 @@ pub(crate) unsafe fn with_world_and_observer(
 }
 
 /// Creates a simulation from `*config` and writes its handle to `*out` (NULL on failure).
+/// Exactly `config->struct_size` bytes are read (the ABI rule at `magpile_config`).
 ///
 /// # Safety
-/// `config` must be NULL or point to a `magpile_config`; `out` NULL or writable.
+/// `config` must be NULL or point to a `magpile_config` of `struct_size` bytes; `out` NULL or
+/// writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_create(
     config: *const magpile_config,
@@ -135,8 +173,8 @@ pub unsafe extern "C" fn magpile_sim_create(
             if config.is_null() {
                 return Err(FfiError::Null("config"));
             }
-            // SAFETY: config points to a magpile_config.
-            let cfg = unsafe { (*config).to_config()? };
+            // SAFETY: config points to a magpile_config of its own struct_size bytes.
+            let cfg = unsafe { read_config(config)? };
             let world = World::new(cfg)?;
             // SAFETY: out is writable.
             unsafe {
@@ -163,9 +201,21 @@ pub unsafe extern "C" fn magpile_sim_free(sim: *mut magpile_sim) {
     }
 }
 
+/// Half-width of the domain, in mean diameters: a grain is placed only with |x| and |y| at
+/// most this many mean diameters (8 m for the paper's grains) from the origin, where the
+/// left wall meets the bottom. (A grain far from all others, say at y = 1e20 m, would make
+/// the magnetic pair search's strips as tall as the whole system.)
+pub const MAGPILE_DOMAIN_DIAMETERS: i32 = 10_000;
+
 /// Adds a grain at (x, y) (m) with velocity (vx, vy) (m/s), spin ω (rad/s, counter-clockwise)
 /// and diameter (m); writes its id to `*id` (may be NULL). Fails with `MAGPILE_OUTSIDE_BOX`
-/// inside a wall or touching the bottom, `MAGPILE_OVERLAP` on another grain.
+/// inside a wall, overlapping the bottom or outside the domain (|x| or |y| beyond
+/// `MAGPILE_DOMAIN_DIAMETERS` mean diameters), `MAGPILE_OVERLAP` on another grain,
+/// `MAGPILE_INVALID_ARGUMENT` for a non-finite value, a diameter outside 1e-3 to 1e3 mean
+/// diameters, or a speed (or rim speed |ω|·d/2) above `max_speed`. Contact
+/// is allowed: a grain may be placed touching a wall, the bottom or another grain (to a
+/// relative tolerance of 1e-9 of the radii, for rounding); one placed touching the sticky
+/// bottom freezes at the end of the next step, as every grain touching it.
 ///
 /// # Safety
 /// `sim` a live handle or NULL; `id` NULL or writable.
@@ -183,6 +233,34 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
     // SAFETY: forwarded contract.
     unsafe {
         with_sim(sim, |w| {
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            let mean = w.mean_diameter();
+            if diameter.is_finite() && !(1e-3 * mean..=1e3 * mean).contains(&diameter) {
+                return Err(FfiError::Invalid(format!(
+                    "diameter {diameter} m is outside 1e-3 to 1e3 mean diameters ({} to {} m)",
+                    1e-3 * mean,
+                    1e3 * mean
+                )));
+            }
+            // A grain faster than max_speed would stop the simulation as unstable at once, and
+            // make the energies infinite before that.
+            let max_speed = w.config().max_speed;
+            let rim = omega.abs() * 0.5 * diameter;
+            if vx.hypot(vy) > max_speed || rim > max_speed {
+                return Err(FfiError::Invalid(format!(
+                    "velocity ({vx}, {vy}) m/s or rim speed {rim} m/s (spin {omega} rad/s) is \
+                     above max_speed {max_speed} m/s"
+                )));
+            }
+            let half = f64::from(MAGPILE_DOMAIN_DIAMETERS) * mean;
+            if x.abs() > half || y.abs() > half {
+                return Err(FfiError::Engine(crate::Error::OutsideBox(format!(
+                    "grain at (x, y) = ({x}, {y}) m is outside the domain |x|, |y| <= {half} m \
+                     (MAGPILE_DOMAIN_DIAMETERS = {MAGPILE_DOMAIN_DIAMETERS} mean diameters)"
+                ))));
+            }
             let new = w.add_particle(ParticleSpec {
                 x,
                 y,
@@ -200,7 +278,9 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
 }
 
 /// Advances `steps` time steps. On instability the simulation stops at the offending step,
-/// returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps.
+/// returns `MAGPILE_UNSTABLE` (the message says where) and refuses further steps, also 0
+/// steps (so does a poisoned simulation, with `MAGPILE_POISONED`). A `steps` that would
+/// carry the step counter past `UINT64_MAX` is refused (`MAGPILE_INVALID_ARGUMENT`).
 ///
 /// # Safety
 /// `sim` a live handle or NULL.
@@ -208,14 +288,26 @@ pub unsafe extern "C" fn magpile_sim_add_particle(
 pub unsafe extern "C" fn magpile_sim_step(sim: *mut magpile_sim, steps: u64) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_world_and_observer(sim, |w, observer| match observer {
-            Some(o) => Ok(o.advance(w, steps)?),
-            None => Ok(w.step(steps)?),
+        with_world_and_observer(sim, |w, observer| {
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            if w.step_count().checked_add(steps).is_none() {
+                return Err(FfiError::Invalid(format!(
+                    "steps = {steps} would carry the step counter ({}) past UINT64_MAX",
+                    w.step_count()
+                )));
+            }
+            match observer {
+                Some(o) => Ok(o.advance(w, steps)?),
+                None => Ok(w.step(steps)?),
+            }
         })
     }
 }
 
-/// Changes the interparticle force ratio f (dimensionless, ≥ 0) during a run.
+/// Changes the interparticle force ratio f (dimensionless, 0 ≤ f ≤ 1e6) during a run. Refused
+/// by a simulation that went unstable or was poisoned (so is `magpile_sim_add_particle`).
 ///
 /// # Safety
 /// `sim` a live handle or NULL.
@@ -225,24 +317,36 @@ pub unsafe extern "C" fn magpile_sim_set_force_ratio(
     force_ratio: f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| Ok(w.set_force_ratio(force_ratio)?)) }
+    unsafe {
+        with_sim(sim, |w| {
+            if let Some(e) = w.failure() {
+                return Err(e.clone().into());
+            }
+            crate::config::require_force_ratio(force_ratio)?;
+            Ok(w.set_force_ratio(force_ratio)?)
+        })
+    }
 }
 
-/// Writes the configuration in use (with the damping constant actually used) to `*config`.
+/// Writes the configuration in use to `*config`, `size` bytes as for `magpile_config_default`.
+/// The damping constant is the one in use, explicit: `calibrate_damping` = 0 and
+/// `damping_constant` = A (calibrated or not), so the struct re-creates the same simulation.
 ///
 /// # Safety
-/// `sim` a live handle or NULL; `config` NULL or writable.
+/// `sim` a live handle or NULL; `config` NULL or valid for `size` bytes.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_config(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     config: *mut magpile_config,
+    size: usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             let mut c = magpile_config::from_config(w.config());
             c.damping_constant = w.damping_constant();
-            write_out(config, "config", c)
+            c.calibrate_damping = 0;
+            write_config(config, size, c)
         })
     }
 }
@@ -283,11 +387,11 @@ fn interleave(out: &mut [f64], a: &[f64], b: &[f64]) {
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_time(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.time())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.time())) }
 }
 
 /// Steps taken so far.
@@ -296,11 +400,11 @@ pub unsafe extern "C" fn magpile_sim_get_time(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_step_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.step_count())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.step_count())) }
 }
 
 /// Grains in the system (including frozen ones).
@@ -309,11 +413,11 @@ pub unsafe extern "C" fn magpile_sim_get_step_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_particle_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.particle_count() as u64)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.particle_count() as u64)) }
 }
 
 /// Grains frozen on the sticky bottom.
@@ -322,11 +426,11 @@ pub unsafe extern "C" fn magpile_sim_get_particle_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_frozen_count(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.frozen_count() as u64)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.frozen_count() as u64)) }
 }
 
 /// Grains removed since the start (outflow events, taken or not).
@@ -335,11 +439,11 @@ pub unsafe extern "C" fn magpile_sim_get_frozen_count(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_outflow_total(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.outflow_total())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.outflow_total())) }
 }
 
 /// Outflow events waiting to be taken with `magpile_sim_take_outflow`.
@@ -348,12 +452,12 @@ pub unsafe extern "C" fn magpile_sim_get_outflow_total(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_outflow_pending(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut u64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_out(out, "out", w.pending_outflow().len() as u64)
         })
     }
@@ -365,11 +469,11 @@ pub unsafe extern "C" fn magpile_sim_get_outflow_pending(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_damping_constant(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.damping_constant())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.damping_constant())) }
 }
 
 /// Interparticle force ratio f in use (dimensionless).
@@ -378,11 +482,11 @@ pub unsafe extern "C" fn magpile_sim_get_damping_constant(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_force_ratio(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.config().force_ratio)) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.config().force_ratio)) }
 }
 
 /// Mean grain diameter D̄ (m).
@@ -391,11 +495,11 @@ pub unsafe extern "C" fn magpile_sim_get_force_ratio(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_mean_diameter(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.mean_diameter())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.mean_diameter())) }
 }
 
 /// Length of the bottom L (m); the bottom spans 0 ≤ x ≤ L at y = 0.
@@ -404,11 +508,11 @@ pub unsafe extern "C" fn magpile_sim_get_mean_diameter(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_bottom_length(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut f64,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", w.bottom_length())) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", w.bottom_length())) }
 }
 
 /// Energies of the current state (J). Costs one pair search.
@@ -417,11 +521,11 @@ pub unsafe extern "C" fn magpile_sim_get_bottom_length(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_energies(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_energies,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", energies(w))) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", energies(w))) }
 }
 
 /// Insertion counters.
@@ -430,11 +534,11 @@ pub unsafe extern "C" fn magpile_sim_get_energies(
 /// `sim` a live handle or NULL; `out` NULL or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_insertion_stats(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     out: *mut magpile_insertion_stats,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
-    unsafe { with_sim(sim, |w| write_out(out, "out", insertion_stats(w))) }
+    unsafe { with_sim_ref(sim, |w| write_out(out, "out", insertion_stats(w))) }
 }
 
 /// Stable ids of the grains, one per grain.
@@ -447,14 +551,14 @@ pub unsafe extern "C" fn magpile_sim_get_insertion_stats(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_ids(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut u64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 out.copy_from_slice(w.ids())
             })
@@ -472,14 +576,14 @@ pub unsafe extern "C" fn magpile_sim_get_ids(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_positions(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 interleave(out, w.x(), w.y())
             })
@@ -497,14 +601,14 @@ pub unsafe extern "C" fn magpile_sim_get_positions(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_velocities(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 let (vx, vy) = w.velocities();
                 interleave(out, vx, vy)
@@ -523,14 +627,14 @@ pub unsafe extern "C" fn magpile_sim_get_velocities(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_angular_velocities(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 out.copy_from_slice(w.angular_velocities())
             })
@@ -548,14 +652,14 @@ pub unsafe extern "C" fn magpile_sim_get_angular_velocities(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_diameters(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 for (o, r) in out.iter_mut().zip(w.radii()) {
                     *o = 2.0 * r;
@@ -575,17 +679,42 @@ pub unsafe extern "C" fn magpile_sim_get_diameters(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_forces(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut f64,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, 2 * w.particle_count(), |out| {
                 let (fx, fy) = w.forces();
                 interleave(out, fx, fy)
+            })
+        })
+    }
+}
+
+/// Torques of the last force evaluation (N·m, counter-clockwise positive), one per grain.
+/// Buffer convention: `capacity` in elements; `*needed` always receives the length; the data
+/// is written only if it fits (else `MAGPILE_BUFFER_TOO_SMALL`); a NULL buffer with capacity 0
+/// asks for the length.
+///
+/// # Safety
+/// `sim` a live handle or NULL; `buffer` NULL or valid for `capacity` elements; `needed` NULL
+/// or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn magpile_sim_get_torques(
+    sim: *const magpile_sim,
+    buffer: *mut f64,
+    capacity: usize,
+    needed: *mut usize,
+) -> magpile_status {
+    // SAFETY: forwarded contract.
+    unsafe {
+        with_sim_ref(sim, |w| {
+            write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
+                out.copy_from_slice(w.torques())
             })
         })
     }
@@ -601,14 +730,14 @@ pub unsafe extern "C" fn magpile_sim_get_forces(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_frozen(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut i32,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             write_buffer(buffer, capacity, needed, w.particle_count(), |out| {
                 for (i, o) in out.iter_mut().enumerate() {
                     *o = w.is_frozen(i) as i32;
@@ -626,14 +755,14 @@ pub unsafe extern "C" fn magpile_sim_get_frozen(
 /// or writable.
 #[unsafe(no_mangle)]
 pub unsafe extern "C" fn magpile_sim_get_contacts(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     buffer: *mut magpile_contact,
     capacity: usize,
     needed: *mut usize,
 ) -> magpile_status {
     // SAFETY: forwarded contract.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
             let c = w.contacts();
             write_buffer(buffer, capacity, needed, c.len(), |out| {
                 for (o, c) in out.iter_mut().zip(c) {
@@ -690,24 +819,42 @@ pub unsafe extern "C" fn magpile_sim_take_outflow(
     }
 }
 
-/// State of one grain by id: position (m), velocity (m/s), spin (rad/s), diameter (m). Any
-/// output pointer may be NULL. `MAGPILE_NOT_FOUND` if the grain is not (or no longer) there.
+/// State of one grain by id: position (m), velocity (m/s), spin (rad/s, counter-clockwise),
+/// diameter (m), and the total force (N, 2 doubles) and torque (N·m, counter-clockwise) of
+/// the last force evaluation. Any output pointer may be NULL. `MAGPILE_NOT_FOUND` if the
+/// grain is not (or no longer) there.
 ///
 /// # Safety
-/// `sim` a live handle or NULL; each output NULL or writable.
+/// `sim` a live handle or NULL; each output NULL or writable (`position`, `velocity`, `force`:
+/// 2 doubles).
 #[unsafe(no_mangle)]
+#[allow(clippy::too_many_arguments)]
 pub unsafe extern "C" fn magpile_sim_get_particle(
-    sim: *mut magpile_sim,
+    sim: *const magpile_sim,
     id: u64,
     position: *mut f64,
     velocity: *mut f64,
     omega: *mut f64,
     diameter: *mut f64,
+    force: *mut f64,
+    torque: *mut f64,
 ) -> magpile_status {
-    // SAFETY: forwarded contract; position/velocity point to 2 doubles each.
+    // SAFETY: forwarded contract; position/velocity/force point to 2 doubles each.
     unsafe {
-        with_sim(sim, |w| {
+        with_sim_ref(sim, |w| {
+            let i = w
+                .ids()
+                .iter()
+                .position(|&x| x == id)
+                .ok_or(FfiError::NotFound(id))?;
             let s = w.particle(id).ok_or(FfiError::NotFound(id))?;
+            if !force.is_null() {
+                force.write(s.fx);
+                force.add(1).write(s.fy);
+            }
+            if !torque.is_null() {
+                torque.write(w.torques()[i]);
+            }
             if !position.is_null() {
                 position.write(s.x);
                 position.add(1).write(s.y);
@@ -736,7 +883,7 @@ pub unsafe extern "C" fn magpile_sim_get_particle(
 /// # Safety
 /// `out` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_damping_for_restitution(
+pub unsafe extern "C" fn magpile_contact_damping_for_restitution(
     restitution: f64,
     speed: f64,
     diameter: f64,
@@ -770,12 +917,12 @@ pub unsafe extern "C" fn magpile_damping_for_restitution(
 
 /// The restitution (dimensionless) of a collision with effective stiffness `stiffness`
 /// (N/m^{3/2}), effective mass (kg), damping constant A (s) and relative impact speed (m/s),
-/// from the same ODE solved by RK4. The inverse of `magpile_damping_for_restitution`.
+/// from the same ODE solved by RK4. The inverse of `magpile_contact_damping_for_restitution`.
 ///
 /// # Safety
 /// `out` NULL or writable.
 #[unsafe(no_mangle)]
-pub unsafe extern "C" fn magpile_restitution(
+pub unsafe extern "C" fn magpile_contact_restitution(
     stiffness: f64,
     effective_mass: f64,
     damping_constant: f64,
@@ -792,15 +939,126 @@ pub unsafe extern "C" fn magpile_restitution(
                 crate::error::require_positive(n, v)?;
             }
             crate::error::require_non_negative("damping_constant", damping_constant)?;
-            // SAFETY: forwarded contract.
-            unsafe {
-                write_out(
-                    out,
-                    "out",
-                    hertz::restitution(stiffness, effective_mass, damping_constant, speed),
-                )
+            // The integration runs over the undamped contact time, from the largest overlap:
+            // both must be finite and positive for the ODE to be integrated at all.
+            let t = hertz::contact_time(stiffness, effective_mass, speed);
+            let delta = hertz::max_overlap(stiffness, effective_mass, speed);
+            if !(t.is_finite() && t > 0.0 && delta.is_finite() && delta > 0.0) {
+                return Err(FfiError::Invalid(format!(
+                    "stiffness {stiffness}, effective_mass {effective_mass} and speed {speed} \
+                     give a contact time of {t} s and a largest overlap of {delta} m: out of \
+                     the range the collision can be integrated in"
+                )));
             }
+            let e = hertz::restitution(stiffness, effective_mass, damping_constant, speed);
+            if !e.is_finite() {
+                return Err(FfiError::Invalid(format!(
+                    "the collision could not be integrated (restitution {e}) for stiffness \
+                     {stiffness}, effective_mass {effective_mass}, damping_constant \
+                     {damping_constant} and speed {speed}"
+                )));
+            }
+            // SAFETY: forwarded contract.
+            unsafe { write_out(out, "out", e) }
         },
         || {},
     )
+}
+
+/// `kind` of `magpile_contact_stiffness`: two grains.
+pub const MAGPILE_CONTACT_PAIR: i32 = 0;
+/// `kind` of `magpile_contact_stiffness`: a grain on the left wall or the bottom.
+pub const MAGPILE_CONTACT_WALL: i32 = 1;
+
+/// The Hertz stiffness k (N/m^{3/2}) of the elastic normal force F = k·δ^{3/2} the simulation
+/// created from `*config` uses: k = (4/3)·E*·√R*, for two grains of diameters `d1`, `d2` (m)
+/// (`MAGPILE_CONTACT_PAIR`: E* of two grains, R* = r1·r2/(r1 + r2)) or for a grain of
+/// diameter `d1` on a wall (`MAGPILE_CONTACT_WALL`: E* of grain and wall, R* = r1; `d2` is
+/// ignored). `*config` is read and validated as by `magpile_sim_create`.
+///
+/// # Safety
+/// `config` NULL or valid for its `struct_size` bytes; `k` NULL or writable.
+#[unsafe(no_mangle)]
+pub unsafe extern "C" fn magpile_contact_stiffness(
+    config: *const magpile_config,
+    kind: i32,
+    d1: f64,
+    d2: f64,
+    k: *mut f64,
+) -> magpile_status {
+    guard(
+        || {
+            if config.is_null() {
+                return Err(FfiError::Null("config"));
+            }
+            // SAFETY: forwarded contract.
+            let c = unsafe { read_config(config)? };
+            crate::error::require_positive("d1", d1)?;
+            let (modulus, radius) = match kind {
+                MAGPILE_CONTACT_PAIR => {
+                    crate::error::require_positive("d2", d2)?;
+                    (
+                        c.particle_modulus(),
+                        hertz::effective_radius(0.5 * d1, 0.5 * d2),
+                    )
+                }
+                MAGPILE_CONTACT_WALL => (c.wall_modulus(), 0.5 * d1),
+                v => {
+                    return Err(FfiError::Invalid(format!(
+                        "kind must be MAGPILE_CONTACT_PAIR or MAGPILE_CONTACT_WALL (0/1), got {v}"
+                    )))
+                }
+            };
+            let value = hertz::stiffness(modulus, radius);
+            if !(value.is_finite() && value > 0.0) {
+                return Err(FfiError::Invalid(format!(
+                    "the stiffness of diameters {d1} m and {d2} m is {value}: out of range"
+                )));
+            }
+            // SAFETY: forwarded contract.
+            unsafe { write_out(k, "k", value) }
+        },
+        || {},
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::config::{magpile_config_empty, MAGPILE_BOTTOM_NONE};
+    use super::super::measure::{
+        magpile_analysis_options, magpile_analysis_options_default, magpile_sim_enable_analysis,
+    };
+    use super::*;
+
+    /// Issue #31, defect 3: a poisoned simulation refuses every step request, also 0 steps,
+    /// with and without the analysis (a C program cannot poison a simulation on purpose).
+    #[test]
+    fn a_poisoned_simulation_refuses_zero_steps() {
+        for analysis in [false, true] {
+            unsafe {
+                let mut c = std::mem::MaybeUninit::<magpile_config>::uninit();
+                let size = std::mem::size_of::<magpile_config>();
+                assert_eq!(magpile_config_empty(c.as_mut_ptr(), size), MAGPILE_OK);
+                let c = c.assume_init();
+                assert_eq!(c.bottom_mode, MAGPILE_BOTTOM_NONE);
+                let mut sim = std::ptr::null_mut();
+                assert_eq!(magpile_sim_create(&c, &mut sim), MAGPILE_OK);
+                if analysis {
+                    let mut o = std::mem::MaybeUninit::<magpile_analysis_options>::uninit();
+                    let size = std::mem::size_of::<magpile_analysis_options>();
+                    assert_eq!(
+                        magpile_analysis_options_default(o.as_mut_ptr(), size),
+                        MAGPILE_OK
+                    );
+                    assert_eq!(magpile_sim_enable_analysis(sim, o.as_ptr()), MAGPILE_OK);
+                }
+                assert_eq!(magpile_sim_step(sim, 0), MAGPILE_OK);
+                (*sim).world.poison();
+                assert_eq!(magpile_sim_step(sim, 0), MAGPILE_POISONED);
+                assert_eq!(magpile_sim_step(sim, 1), MAGPILE_POISONED);
+                assert_eq!(magpile_sim_step(sim, u64::MAX), MAGPILE_POISONED);
+                magpile_sim_free(sim);
+            }
+        }
+    }
 }

@@ -12,29 +12,30 @@ use crate::Error;
 pub type magpile_status = i32;
 
 /// Success.
-pub const MAGPILE_OK: magpile_status = 0;
+pub const MAGPILE_OK: i32 = 0;
 /// A required pointer argument (handle, output, buffer with non-zero capacity) was NULL.
-pub const MAGPILE_NULL_POINTER: magpile_status = 1;
+pub const MAGPILE_NULL_POINTER: i32 = 1;
 /// A value is NaN, infinite, out of range or inconsistent (the message names it).
-pub const MAGPILE_INVALID_ARGUMENT: magpile_status = 2;
-/// A particle would lie inside a wall or touching the bottom.
-pub const MAGPILE_OUTSIDE_BOX: magpile_status = 3;
+pub const MAGPILE_INVALID_ARGUMENT: i32 = 2;
+/// A particle would lie inside a wall, overlap the bottom, or lie outside the domain
+/// (`MAGPILE_DOMAIN_DIAMETERS`).
+pub const MAGPILE_OUTSIDE_BOX: i32 = 3;
 /// A particle would overlap a particle already there.
-pub const MAGPILE_OVERLAP: magpile_status = 4;
+pub const MAGPILE_OVERLAP: i32 = 4;
 /// The simulation went numerically unstable; it refuses further steps.
-pub const MAGPILE_UNSTABLE: magpile_status = 5;
+pub const MAGPILE_UNSTABLE: i32 = 5;
 /// An earlier call panicked inside this simulation; it refuses further steps.
-pub const MAGPILE_POISONED: magpile_status = 6;
+pub const MAGPILE_POISONED: i32 = 6;
 /// The caller's buffer is smaller than the needed length (which was written); nothing else was
 /// written.
-pub const MAGPILE_BUFFER_TOO_SMALL: magpile_status = 7;
+pub const MAGPILE_BUFFER_TOO_SMALL: i32 = 7;
 /// An internal error (a Rust panic) was caught at the boundary. Please report it.
-pub const MAGPILE_PANIC: magpile_status = 8;
+pub const MAGPILE_PANIC: i32 = 8;
 /// No particle with the given id is in the system.
-pub const MAGPILE_NOT_FOUND: magpile_status = 9;
+pub const MAGPILE_NOT_FOUND: i32 = 9;
 /// Not enough data for the measurement (no surface yet, too few avalanches or samples, or
 /// the analysis was not enabled); the message says which.
-pub const MAGPILE_NO_DATA: magpile_status = 10;
+pub const MAGPILE_NO_DATA: i32 = 10;
 
 /// Major version of this header (must agree with `magpile_version_number()` at run time).
 pub const MAGPILE_VERSION_MAJOR: u32 = 0;
@@ -168,6 +169,102 @@ pub(crate) unsafe fn write_buffer<T: Copy>(
     // SAFETY: buf is valid for `capacity >= len` elements per the caller's contract.
     let out = unsafe { std::slice::from_raw_parts_mut(buf, len) };
     fill(out);
+    Ok(())
+}
+
+/// Largest `struct_size` accepted (bytes): a bound on what the library reads and writes, far
+/// above any struct it will ever have.
+pub(crate) const MAX_STRUCT_SIZE: usize = 1 << 16;
+
+/// Checks a caller's struct size: at least the `uint64_t struct_size` field, a multiple of 8
+/// (every struct of the ABI is a sequence of 8-byte fields and pairs of 4-byte ones, so such a
+/// size never cuts a field in two) and at most [`MAX_STRUCT_SIZE`].
+pub(crate) fn check_struct_size(name: &str, size: u64) -> Result<usize, FfiError> {
+    if size < 8 || !size.is_multiple_of(8) || size > MAX_STRUCT_SIZE as u64 {
+        return Err(FfiError::Invalid(format!(
+            "{name}: struct_size (or size) {size} is not sizeof({name}) of any header: pass \
+             sizeof({name}) (a multiple of 8, at least 8, at most {MAX_STRUCT_SIZE})"
+        )));
+    }
+    Ok(size as usize)
+}
+
+/// Reads a caller's struct whose first field is `uint64_t struct_size`, of that many bytes,
+/// as the ABI rule says: the bytes the caller has (up to this library's size) over `defaults`,
+/// so a struct from an older, shorter header gets the defaults for the fields it lacks; a
+/// longer struct (a newer header) is accepted only if its bytes beyond this library's size are
+/// all zero (fields this library does not know, left unset). Nothing past `struct_size` is
+/// read.
+///
+/// # Safety
+/// `p` must be non-NULL and valid for reads of its own `struct_size` bytes; `T` must be a
+/// `repr(C)` struct of integers and floats without padding whose first field is a `u64`.
+pub(crate) unsafe fn read_sized<T: Copy>(
+    p: *const T,
+    name: &str,
+    defaults: T,
+) -> Result<T, FfiError> {
+    // SAFETY: every struct of the ABI starts with its 8-byte size.
+    let declared = unsafe { p.cast::<u64>().read_unaligned() };
+    let size = check_struct_size(name, declared)?;
+    let ours = std::mem::size_of::<T>();
+    let mut out = defaults;
+    // SAFETY: the caller's struct holds `size` bytes; `out` holds `ours`; T accepts any bits.
+    unsafe {
+        std::ptr::copy_nonoverlapping(
+            p.cast::<u8>(),
+            (&mut out as *mut T).cast::<u8>(),
+            size.min(ours),
+        );
+    }
+    if size > ours {
+        // SAFETY: as above, the caller's struct holds `size` bytes.
+        let tail = unsafe { std::slice::from_raw_parts(p.cast::<u8>().add(ours), size - ours) };
+        if let Some(k) = tail.iter().position(|&b| b != 0) {
+            return Err(FfiError::Invalid(format!(
+                "{name}.struct_size is {size}, this library knows its first {ours} bytes: the \
+                 bytes beyond them (fields of a newer header) must be zero, byte {} is not; use \
+                 a library as new as the header",
+                ours + k
+            )));
+        }
+    }
+    // The caller's own size is kept: it is what `struct_size` said.
+    Ok(out)
+}
+
+/// Writes `value` into a caller's struct of `size` bytes: the first `min(size, ours)` bytes
+/// of `value`, zeros beyond this library's size (fields of a newer header: unset), and, if
+/// `with_size_field`, `size` into the first 8 bytes (`struct_size`).
+///
+/// # Safety
+/// `p` NULL or valid for `size` bytes of writes; `T` as in [`read_sized`].
+pub(crate) unsafe fn write_sized<T: Copy>(
+    p: *mut T,
+    size: usize,
+    name: &'static str,
+    value: T,
+    with_size_field: bool,
+) -> FfiResult {
+    if p.is_null() {
+        return Err(FfiError::Null(name));
+    }
+    let size = check_struct_size(name, size as u64)?;
+    let ours = std::mem::size_of::<T>();
+    // SAFETY: `p` is valid for `size` bytes; `value` holds `ours`.
+    unsafe {
+        std::ptr::copy_nonoverlapping(
+            (&value as *const T).cast::<u8>(),
+            p.cast::<u8>(),
+            size.min(ours),
+        );
+        if size > ours {
+            std::ptr::write_bytes(p.cast::<u8>().add(ours), 0, size - ours);
+        }
+        if with_size_field {
+            p.cast::<u64>().write_unaligned(size as u64);
+        }
+    }
     Ok(())
 }
 
