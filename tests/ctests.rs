@@ -399,7 +399,17 @@ fn c_api_fuzzer_finds_nothing() {
     let out = cmd.output().expect("cannot run fuzz_api");
     let stdout = String::from_utf8_lossy(&out.stdout);
     let stderr = String::from_utf8_lossy(&out.stderr);
-    println!("{stdout}(in {:.0} s)", started.elapsed().as_secs_f64());
+    // Written to the process's stderr itself, not through `println!`, which the test harness
+    // captures: the counts show in every run of `cargo test`, CI's included.
+    {
+        use std::io::Write;
+        let _ = writeln!(
+            std::io::stderr(),
+            "C API fuzzer: {}(in {:.0} s)",
+            stdout.trim_end_matches('\n').to_string() + " ",
+            started.elapsed().as_secs_f64()
+        );
+    }
     assert!(
         out.status.success() && stdout.contains(" 0 failed"),
         "the fuzzer found failures:\n{stdout}\n--- stderr (first 20000 bytes)\n{}",

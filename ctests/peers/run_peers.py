@@ -897,7 +897,7 @@ def cost_yade(exe, work):
 def cost_magpile():
     """magpile's own speed benchmark on the same piles (examples/bench.rs, whose loading and
     timing are src/cli/bench.rs, the code of `magpile bench`): its markdown table, read by
-    column name, one row per f, dipole update (bounded, the engine's default, at k = 1; exact at
+    column name, one row per f, dipole update (bounded at k = 1; exact, the engine's default, at
     every k of --refresh; a table without the update column is exact) and k. It includes the
     paper's insertion (every 3000 steps) and removal."""
     subprocess.run(["cargo", "build", "--release", "--example", "bench"], cwd=ROOT, check=True,
@@ -1014,10 +1014,11 @@ def cost_bench(peers, keep=False):
                   "(LAMMPS's '% CPU use' of the loop, YADE's process_time, magpile's thread CPU time; LIGGGHTS prints none: '-')\n")
         out.write("# note: k = steps between dipole evaluations (LAMMPS: run_style respa 2 k; magpile: "
                   "--refresh k); f = 0 has no dipoles. Best of the rounds per row.\n")
-        out.write("# note: update = magpile's dipole update: bounded (the engine's default, "
-                  "dipole_update = bounded, k = 1: each pair force evaluated at reference positions, "
+        out.write("# note: update = magpile's dipole update: bounded (dipole_update = bounded, "
+                  "k = 1: each pair force evaluated at reference positions, "
                   f"re-evaluated when a grain has moved more than the bound delta = {magpile_bound()} m "
-                  "from its reference) or exact (every pair at the current positions every k steps); "
+                  "from its reference) or exact (the engine's default: every pair at the current "
+                  "positions every k steps); "
                   "the peers compute every pair every step (LAMMPS with respa: every k steps): exact\n")
         for line in ratios:
             out.write(f"# ratio LAMMPS / magpile (how many times faster magpile is), {line}\n")
