@@ -1,6 +1,7 @@
 /* A seeded fuzzer of the C API: random call sequences with hostile values (NaN, infinities,
  * zero, negative, huge and tiny numbers, wrong modes, NULL pointers, short buffers), each
- * sequence in a forked child so that a crash is one finding, not the end of the run. Built
+ * sequence in a forked child (two at a time) so that a crash is one finding, not the end of
+ * the run. Built
  * with -fsanitize=address,undefined by tests/ctests.rs.
  *
  *   fuzz_api FIRST_SEED COUNT
@@ -91,11 +92,12 @@ enum { EXIT_PANIC = 10, EXIT_NONFINITE = 11, EXIT_UNKNOWN_STATUS = 12, EXIT_CHEC
 static int trace = 0; /* MAGPILE_FUZZ_TRACE set: every call and config mutation on stderr */
 static magpile_status seen(magpile_status s, const char *what) {
     if (trace) fprintf(stderr, "  %s -> %d\n", what, (int)s);
-    shared->calls++;
+    /* Two children run at once: the shared counters are updated atomically. */
+    __atomic_add_fetch(&shared->calls, 1, __ATOMIC_RELAXED);
     if (s >= 0 && s <= 10)
-        shared->by_status[s]++;
+        __atomic_add_fetch(&shared->by_status[s], 1, __ATOMIC_RELAXED);
     else {
-        shared->by_status[11]++;
+        __atomic_add_fetch(&shared->by_status[11], 1, __ATOMIC_RELAXED);
         FAIL(EXIT_UNKNOWN_STATUS, "%s returned unknown status %d", what, (int)s);
     }
     if (s == MAGPILE_PANIC) {
@@ -416,7 +418,7 @@ static void run_sequence(void) {
         function_calls();
         return;
     }
-    shared->sims++;
+    __atomic_add_fetch(&shared->sims, 1, __ATOMIC_RELAXED);
     double d = 0.8e-3;
     CALL(magpile_sim_get_mean_diameter(sim, &d));
     uint64_t done = 0;
@@ -442,7 +444,7 @@ static void run_sequence(void) {
             if (before > 0 && chance(5)) k = UINT64_MAX - pick((unsigned)(before < 1000 ? before : 1000));
             if (CALL(magpile_sim_step(sim, k)) == MAGPILE_UNSTABLE) sim_failed = 1;
             CALL(magpile_sim_get_step_count(sim, &after));
-            shared->steps += after - before;
+            __atomic_add_fetch(&shared->steps, after - before, __ATOMIC_RELAXED);
             done += after - before;
             break;
         }
@@ -503,28 +505,55 @@ int main(int argc, char **argv) {
     trace = getenv("MAGPILE_FUZZ_TRACE") != NULL;
     unsigned long long failed = 0, signalled = 0, panics = 0, nonfinite = 0, sanitizer = 0,
                        other = 0;
-    for (unsigned long long k = 0; k < count; k++) {
-        seq_seed = first + k;
-        fflush(stdout);
-        fflush(stderr);
-        pid_t pid = fork();
-        if (pid < 0) {
-            perror("fork");
-            return 2;
-        }
-        if (pid == 0) {
-            alarm(60); /* a hang is a finding too */
-            rng_state = seq_seed * 0x2545F4914F6CDD1Dull + 1;
-            run_sequence();
-            _exit(0);
+    /* JOBS children at a time (the machine's 2 cores), each one sequence. */
+    enum { JOBS = 2 };
+    pid_t pids[JOBS] = {0};
+    unsigned long long seeds[JOBS] = {0};
+    unsigned long long launched = 0;
+    int running = 0;
+    while (launched < count || running > 0) {
+        if (running < JOBS && launched < count) {
+            seq_seed = first + launched++;
+            fflush(stdout);
+            fflush(stderr);
+            pid_t pid = fork();
+            if (pid < 0) {
+                perror("fork");
+                return 2;
+            }
+            if (pid == 0) {
+                alarm(60); /* a hang is a finding too */
+                rng_state = seq_seed * 0x2545F4914F6CDD1Dull + 1;
+                run_sequence();
+                _exit(0);
+            }
+            for (int j = 0; j < JOBS; j++)
+                if (pids[j] == 0) {
+                    pids[j] = pid;
+                    seeds[j] = seq_seed;
+                    break;
+                }
+            running++;
+            continue;
         }
         int status = 0;
-        waitpid(pid, &status, 0);
+        pid_t done = wait(&status);
+        if (done < 0) {
+            perror("wait");
+            return 2;
+        }
+        unsigned long long seed = 0;
+        for (int j = 0; j < JOBS; j++)
+            if (pids[j] == done) {
+                pids[j] = 0;
+                seed = seeds[j];
+            }
+        running--;
         if (WIFEXITED(status) && WEXITSTATUS(status) == 0) continue;
         failed++;
         if (WIFSIGNALED(status)) {
             signalled++;
-            fprintf(stderr, "fuzz_api: sequence %llu: killed by signal %d\n", seq_seed,
+            fprintf(stderr, "fuzz_api: sequence %llu: killed by signal %d\n", seed,
                     WTERMSIG(status));
         } else {
             int code = WEXITSTATUS(status);
@@ -537,8 +566,8 @@ int main(int argc, char **argv) {
             else
                 other++;
             if (code == 86 || code == 87)
-                fprintf(stderr, "fuzz_api: sequence %llu: sanitizer report (exit %d)\n",
-                        seq_seed, code);
+                fprintf(stderr, "fuzz_api: sequence %llu: sanitizer report (exit %d)\n", seed,
+                        code);
         }
     }
     printf("fuzz_api: %llu sequences from seed %llu, %llu calls, %llu simulations, %llu steps\n",

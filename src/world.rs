@@ -300,7 +300,7 @@ impl World {
         let bottom_overlap = walls::bottom_contact(s.x, s.y, r, self.d.bottom_length).overlap;
         if self.cfg.bottom != BottomMode::None && bottom_overlap > tol {
             return Err(Error::OutsideBox(format!(
-                "grain at (x, y) = ({}, {}) m with radius {r} m touches the bottom",
+                "grain at (x, y) = ({}, {}) m with radius {r} m overlaps the bottom",
                 s.x, s.y
             )));
         }
