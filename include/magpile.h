@@ -160,7 +160,7 @@
 /**
  * Dipole update `bounded`: every pair force evaluated at positions within
  * `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther;
- * about twice as fast, but it steepens the f = 6 pile by about 1.4° at the default bound.
+ * about twice as fast, but it steepens the f = 6 pile by about 1.2° at the default bound.
  */
 #define MAGPILE_DIPOLE_UPDATE_BOUNDED 1
 

@@ -69,7 +69,7 @@ pub enum DipoleUpdate {
     /// Every pair force evaluated at reference positions within `dipole_displacement_bound`
     /// of the current ones; a pair is re-evaluated only when one of its grains moved farther
     /// than the bound from its reference. A bound of 0 is the exact model. About twice as fast
-    /// as `Exact`, but at the default bound it steepens the f = 6 pile by about 1.4° (a
+    /// as `Exact`, but at the default bound it steepens the f = 6 pile by about 1.2° (a
     /// reference lags its grain by up to δ, which resists slow creep like a small static
     /// friction; `docs/dipole_update.md`): not the default.
     Bounded,
@@ -88,7 +88,7 @@ impl DipoleUpdate {
 /// The default displacement bound δ of [`DipoleUpdate::Bounded`] (m): 5·10⁻⁴ of the paper's
 /// mean diameter of 0.8 mm. Measured in `docs/dipole_update.md`: the largest force error along
 /// flowing piles at f = 6 and 25 is more than ten times below that of the multiple-time-step
-/// mode with k = 10; the angle of repose at f = 6 is nevertheless about 1.4° steeper.
+/// mode with k = 10; the angle of repose at f = 6 is nevertheless about 1.2° steeper.
 pub const DEFAULT_DIPOLE_DISPLACEMENT_BOUND: f64 = 4e-7;
 
 /// The paper's three sets of simulations.

@@ -28,7 +28,7 @@ pub const MAGPILE_REMOVAL_BEYOND_CUTOFF_BELOW_BOTTOM: i32 = 2;
 pub const MAGPILE_DIPOLE_UPDATE_EXACT: i32 = 0;
 /// Dipole update `bounded`: every pair force evaluated at positions within
 /// `dipole_displacement_bound` of the current ones, re-evaluated when a grain moves farther;
-/// about twice as fast, but it steepens the f = 6 pile by about 1.4° at the default bound.
+/// about twice as fast, but it steepens the f = 6 pile by about 1.2° at the default bound.
 pub const MAGPILE_DIPOLE_UPDATE_BOUNDED: i32 = 1;
 /// `calibrate_damping` = 0: the explicit `damping_constant` is used.
 pub const MAGPILE_DAMPING_EXPLICIT: i32 = 0;
