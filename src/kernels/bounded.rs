@@ -170,27 +170,27 @@ impl BoundedDipoles {
     /// to its new sorted order (no pair force changes: the layout only says where partners are).
     fn rebuild_layout(&mut self, x: &[f64], y: &[f64], reach: f64, skin: f64) {
         let n = x.len();
-        // Per world index, from the old order.
-        let mut by_grain = vec![[0.0f64; 4]; n];
+        // Per world index, from the old order: reference, sums, moment.
+        let mut by_grain = vec![[0.0f64; 5]; n];
         for (k, &i) in self.layout.order().iter().enumerate() {
-            by_grain[i as usize] = [self.xr[k], self.yr[k], self.sum_fx[k], self.sum_fy[k]];
-        }
-        let q_by_grain: Vec<(u32, f64)> = self
-            .layout
-            .order()
-            .iter()
-            .zip(&self.q)
-            .map(|(&i, &q)| (i, q))
-            .collect();
-        let mut q = vec![0.0; n];
-        for (i, v) in q_by_grain {
-            q[i as usize] = v;
+            by_grain[i as usize] = [
+                self.xr[k],
+                self.yr[k],
+                self.sum_fx[k],
+                self.sum_fy[k],
+                self.q[k],
+            ];
         }
         self.layout.update_both_ways(x, y, reach, skin);
         for (k, &i) in self.layout.order().iter().enumerate() {
-            let [a, b, c, d] = by_grain[i as usize];
-            (self.xr[k], self.yr[k], self.sum_fx[k], self.sum_fy[k]) = (a, b, c, d);
-            self.q[k] = q[i as usize];
+            let [a, b, c, d, e] = by_grain[i as usize];
+            (
+                self.xr[k],
+                self.yr[k],
+                self.sum_fx[k],
+                self.sum_fy[k],
+                self.q[k],
+            ) = (a, b, c, d, e);
         }
     }
 

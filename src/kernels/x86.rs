@@ -12,6 +12,22 @@ use std::arch::x86_64::*;
 
 use super::{bounded, DipoleScratch, StripLayout, LANES};
 
+/// `USED[l]`: all bits set in the lanes below l (l = 0..=8 used lanes of a group), as 8 i64:
+/// the lane masks of the AVX2 passes.
+static USED: [[i64; 8]; 9] = {
+    let mut t = [[0i64; 8]; 9];
+    let mut l = 0;
+    while l <= 8 {
+        let mut i = 0;
+        while i < l {
+            t[l][i] = -1;
+            i += 1;
+        }
+        l += 1;
+    }
+    t
+};
+
 /// [`bounded::full_pass`] compiled with the FMA instruction (the same operations and bits).
 ///
 /// # Safety
@@ -44,21 +60,6 @@ pub(super) unsafe fn bounded_update_pass_avx2(v: bounded::Pass<'_>) -> u64 {
     );
     let ones_f32 = _mm_set1_ps(1.0);
     let cut2 = _mm256_set1_pd(v.cut2);
-    // USED[l]: all bits set in the lanes below l (l = 0..=8 used lanes of a group).
-    const fn used_lanes() -> [[i64; 8]; 9] {
-        let mut t = [[0i64; 8]; 9];
-        let mut l = 0;
-        while l <= 8 {
-            let mut i = 0;
-            while i < l {
-                t[l][i] = -1;
-                i += 1;
-            }
-            l += 1;
-        }
-        t
-    }
-    static USED: [[i64; 8]; 9] = used_lanes();
     // `pair_force` on 4 lanes; `used` masks the lanes (all bits set or clear).
     let force = |xj: __m256d, yj: __m256d, qq: __m256d, x: __m256d, y: __m256d, used: __m256d| {
         let dx = _mm256_sub_pd(xj, x);
@@ -303,21 +304,6 @@ pub(super) unsafe fn dipole_pass_avx2(layout: &StripLayout, s: &mut DipoleScratc
     );
     let ones_f32 = _mm_set1_ps(1.0);
     let cut2v = _mm256_set1_pd(cut2);
-    // USED[l]: all bits set in the lanes below l (l = 0..=8 used lanes of a group), as 8 i64.
-    const fn used_lanes() -> [[i64; 8]; 9] {
-        let mut t = [[0i64; 8]; 9];
-        let mut l = 0;
-        while l <= 8 {
-            let mut i = 0;
-            while i < l {
-                t[l][i] = -1;
-                i += 1;
-            }
-            l += 1;
-        }
-        t
-    }
-    static USED: [[i64; 8]; 9] = used_lanes();
     // One half-group's values between the two phases.
     #[derive(Clone, Copy)]
     struct Half {
